@@ -118,6 +118,16 @@ def test_a_fault_still_acting_at_the_end_is_unstable():
     assert not cell.stable and "still acts" in cell.reasons[0]
 
 
+@pytest.mark.parametrize("end", [1.2, 3.8])
+def test_a_late_window_asks_for_a_run_long_enough_to_judge_its_recovery(end):
+    # window end + the 1 s recovery delay + twice the 0.25 s check span, in 1 ms ticks
+    run = synthetic(ONSET, end)
+    assert rel.needed_ticks(run) == round((end + 1.0 + 0.5) / DT)
+    short = rel.judge(synthetic(), run, LO, HI, LIMITS, FAULT_ROW, "g")
+    assert short.stable == (rel.needed_ticks(run) <= N)
+    assert rel.needed_ticks(synthetic(ONSET, None)) == 0
+
+
 def test_the_json_schema_is_the_issue_s():
     cells = [judge(synthetic()), judge(synthetic(ONSET, None))]
     doc = rel.matrix_json(cells)

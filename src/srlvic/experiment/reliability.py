@@ -52,7 +52,9 @@ SAFE_TORQUE = 0.5
 DEFAULT_ONSET = 2.5
 """Start of every fault of the default matrix [s] (the reference estimator has settled)."""
 DEFAULT_DURATION = 6.5
-"""Run length of the matrix [s]: room for a one-stride ground step and the recovery check."""
+"""Run length of the matrix [s]: room for a one-stride ground step and the recovery check. A
+cell whose window closes too late for that check (a kerb on a slow walk) runs, with its clean
+twin, as long as :func:`needed_ticks` says."""
 REARM_AFTER = 0.2
 """The supervisor re-arms after this long without a failed check in the matrix [s]."""
 PLACED_AT_TOUCHDOWN: dict[str, float] = {"torso_jolt": 0.0, "phase_ST_before_touchdown": 0.1}
@@ -352,6 +354,15 @@ def first_touchdown(log: RunLog, after: float) -> float:
     return float(td[0] * log.dt) if td.size else after
 
 
+def needed_ticks(run: RunLog) -> int:
+    """Ticks a run needs so that its recovery can be judged: its fault window's end, then
+    :data:`RECOVERY_DELAY` and twice :data:`MIN_CHECK_SPAN` (0 when no window closed)."""
+    _, end = _window(run)
+    if end is None:
+        return 0
+    return math.ceil((end + RECOVERY_DELAY + 2.0 * MIN_CHECK_SPAN) / run.dt - 1e-9)
+
+
 def run_case(task: MatrixTask, progress: Callable[[str], None] | None = None) -> list[Cell]:
     """Every cell of one recording: per controller the clean run, then one run per fault."""
     from srlvic.experiment.assemble import make_controller, prepare
@@ -369,13 +380,21 @@ def run_case(task: MatrixTask, progress: Callable[[str], None] | None = None) ->
     for kind in task.controllers:
         ctrl = make_controller(cfg, prepared.controller_model, kind)
         clean = simulate(sc, ctrl, seed=seed, n_ticks=n)
+        longer = {n: clean}  # clean runs by length: a late window lengthens its cell's runs
         for f in task.faults:
             if f.name in task.at_touchdown:
                 lead = task.at_touchdown[f.name]
                 f = f.replace(start=max(0.0, first_touchdown(clean, f.start) - lead))
-            run = simulate(replace(sc, faults=(f,)), ctrl, seed=seed, n_ticks=n)
+            faulted = replace(sc, faults=(f,))
+            run = simulate(faulted, ctrl, seed=seed, n_ticks=n)
+            n_cell = min(sc.n_ticks, max(n, needed_ticks(run)))
+            if n_cell > n:
+                if n_cell not in longer:
+                    longer[n_cell] = simulate(sc, ctrl, seed=seed, n_ticks=n_cell)
+                run = simulate(faulted, ctrl, seed=seed, n_ticks=n_cell)
             cell = judge(
-                clean, run, model.q_lower, model.q_upper, model.torque_limits, f, task.case.name
+                longer[n_cell], run, model.q_lower, model.q_upper, model.torque_limits, f,
+                task.case.name,
             )
             cell.notes += [
                 f"the clean run tripped: {t['cause']} {t['channel']} at {t['t']:.3f} s"
