@@ -168,7 +168,7 @@ def _envelope(peak: float, rated: float, no_load: float, tau: float, w: float) -
     return min(limit, max(-limit, tau))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _solve(A: Array, b: Array, n: int, work: Array, x: Array) -> None:
     """``x = A⁻¹ b`` for the leading ``n × n`` block (A row-major flat, unchanged), Gaussian
     elimination with partial pivoting in ``work`` ((n, n + 1) flat, ≥ 56 entries)."""
@@ -231,12 +231,23 @@ def _rot(qi: Array) -> tuple[float, float, float, float, float, float, float, fl
 def _base(cfg: Array, tq: Array, tv: Array, ta: Array, st: Array, with_acc: bool) -> None:
     """The frame's pose, velocity and (intended, or with ``with_acc`` actual) acceleration from
     the intended torso sample and the body coordinates; the map ``T`` into ``st``."""
+    ny = int(cfg[H_NY])
+    if ny == 5:  # the default (human and strap): the loops over the body rows unrolled
+        _base_n(cfg, tq, tv, ta, st, with_acc, 5)
+    else:
+        _base_n(cfg, tq, tv, ta, st, with_acc, ny)
+
+
+@numba.njit(cache=True, inline="always")
+def _base_n(
+    cfg: Array, tq: Array, tv: Array, ta: Array, st: Array, with_acc: bool, ny: int
+) -> None:
+    """:func:`_base` with ``ny`` body coordinates."""
     k = int(st[S_K])
     if k > tq.shape[0] - 1:
         k = tq.shape[0] - 1
     qi, vi, ai = tq[k], tv[k], ta[k]
     R = _rot(qi)
-    ny = int(cfg[H_NY])
     T = st[S_TMAP : S_TMAP + 15]
     for i in range(15):
         T[i] = 0.0
@@ -347,7 +358,19 @@ def _evaluate(
     p: Array, cfg: Array, tq: Array, tv: Array, ta: Array, st: Array, work: Array
 ) -> None:
     """As ``HardwarePlant._evaluate``: kinematics, ground force and the cached system."""
-    _base(cfg, tq, tv, ta, st, False)
+    ny = int(cfg[H_NY])
+    if ny == 5:  # the default (human and strap): the loops over the body rows unrolled
+        _evaluate_n(p, cfg, tq, tv, ta, st, work, 5)
+    else:
+        _evaluate_n(p, cfg, tq, tv, ta, st, work, ny)
+
+
+@numba.njit(cache=True, inline="always")
+def _evaluate_n(
+    p: Array, cfg: Array, tq: Array, tv: Array, ta: Array, st: Array, work: Array, ny: int
+) -> None:
+    """:func:`_evaluate` with ``ny`` body coordinates."""
+    _base_n(cfg, tq, tv, ta, st, False, ny)
     qb = st[S_QB : S_QB + 7]
     vb = st[S_VB : S_VB + 6]
     ab = st[S_AB : S_AB + 6]
@@ -392,7 +415,6 @@ def _evaluate(
     qg3 = f[6] * fx + f[8] * fy + f[10] * fz
     qg4 = f[7] * fx + f[9] * fy + f[11] * fz
     # system: [Tᵀ M_BB T + D, Tᵀ M_BS; M_SB T, M_SS]
-    ny = int(cfg[H_NY])
     A = st[S_A_SYS : S_A_SYS + 49]
     rhs = st[S_RHS : S_RHS + 7]
     T = st[S_TMAP : S_TMAP + 15]
@@ -473,7 +495,13 @@ def _accelerations(cfg: Array, st: Array, work: Array) -> None:
             rot0 = rot
         else:
             rot1 = rot
-    _solve(st[S_A_SYS : S_A_SYS + 49], b, n, work[56:112], x)
+    A = st[S_A_SYS : S_A_SYS + 49]
+    if n == 7:  # the default: a moving human and a strap (the size known, the loops unrolled)
+        _solve(A, b, 7, work[56:112], x)
+    elif n == 2:  # the SRL alone (a rigid mount)
+        _solve(A, b, 2, work[56:112], x)
+    else:
+        _solve(A, b, n, work[56:112], x)
     for i in range(5):
         st[S_YDD + i] = 0.0
     for r in range(ny):
