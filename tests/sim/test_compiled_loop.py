@@ -160,6 +160,23 @@ def test_batch_equals_single_runs():
         assert_same(simulate(sc, c, seed=seed, n_ticks=n, loop="compiled"), got, tol=0.0)
 
 
+@pytest.mark.parametrize(
+    ("runs", "threads", "wall"), [(3, 2, 15), (4, 2, 20), (2, 2, 10), (5, 2, 25)]
+)
+def test_the_runs_are_turned_so_that_no_thread_waits(runs, threads, wall):
+    # runs of 10 chunks each on `threads` threads; a call lasts as many chunks as its busiest
+    # thread steps: the least wall is ceil(10 · runs / threads) chunks, every thread busy
+    done, n = np.zeros(runs, dtype=np.int64), np.full(runs, 10, dtype=np.int64)
+    spent = 0
+    while np.any(done < n):
+        pick = compiled.turn(done, n, threads)
+        active = np.flatnonzero(done < n) if pick is None else pick
+        assert len(active) % threads == 0 or len(active) <= threads
+        done[active] += 1
+        spent += -(-len(active) // threads)
+    assert spent == wall
+
+
 class _Recorder:
     """A phase source that exists only in Python."""
 

@@ -360,13 +360,15 @@ def _make_batch(fp: int) -> Any:
         nb_n: npt.NDArray[np.int64], nmeta: npt.NDArray[np.int64], nm_off: npt.NDArray[np.int64],
         nm_n: npt.NDArray[np.int64], r_off: npt.NDArray[np.int64], q_d: Array, v_d: Array,
         a_d: Array, l_off: npt.NDArray[np.int64], L: Array, meas: Array, tau: Array, cmd: Array,
-        done: npt.NDArray[np.int64],
+        done: npt.NDArray[np.int64], order: npt.NDArray[np.int64],
     ) -> None:  # fmt: skip
-        """:func:`run_ticks` of every run ``r`` (its ticks ``i0[r] … i1[r] − 1``) in parallel;
-        the per-run arrays are rows of the 2-D ones or slices of the concatenated ones."""
+        """:func:`run_ticks` of the runs ``r = order[k]`` (their ticks ``i0[r] … i1[r] − 1``) in
+        parallel (numba splits ``k`` evenly over the threads); the per-run arrays are rows of
+        the 2-D ones or slices of the concatenated ones."""
         if fp == 0:
             return
-        for r in prange(i0.shape[0]):
+        for k in prange(order.shape[0]):
+            r = order[k]
             a, b = t_off[r], t_off[r] + t_n[r]
             ro, lo = r_off[r], l_off[r]
             n_ref = l_off[r + 1] - lo
@@ -675,8 +677,11 @@ class Batch:
             self._m = m
         return self._noise, self._unif
 
-    def advance(self, n: int, threads: int | None = None) -> None:
-        """Every run's next ``n`` ticks (at most to its end), in one compiled call.
+    def advance(
+        self, n: int, threads: int | None = None, only: npt.NDArray[np.int64] | None = None
+    ) -> None:
+        """Every run's (``only``: these runs') next ``n`` ticks (at most to its end), in one
+        compiled call.
 
         Raises:
             IndexError: a torso trajectory is shorter than its run's simulated time.
@@ -684,6 +689,11 @@ class Batch:
         a = self.arrays
         i0 = self.done.copy()
         i1 = np.minimum(self.n, i0 + max(0, int(n)))
+        if only is not None:
+            held = np.ones(i0.shape[0], dtype=bool)
+            held[only] = False
+            i1[held] = i0[held]
+        order = np.flatnonzero(i1 > i0).astype(np.int64)
         if not np.any(i1 > i0):
             return
         noise, unif = self._buffers(int(np.max(i1 - i0)))
@@ -704,10 +714,11 @@ class Batch:
                 a["t_n"], a["tq"], a["tv"], a["ta"], a["scfg"], a["sst"], a["sring"],
                 a["sring_n"], noise, unif, a["cp"], a["ccfg"], a["cst"], a["nbuf"], a["nb_off"],
                 a["nb_n"], a["nmeta"], a["nm_off"], a["nm_n"], a["r_off"], a["q_d"], a["v_d"],
-                a["a_d"], a["l_off"], a["L"], a["meas"], a["tau"], a["cmd"], done,
+                a["a_d"], a["l_off"], a["L"], a["meas"], a["tau"], a["cmd"], done, order,
             )  # fmt: skip
         finally:
             numba.set_num_threads(old)
+        done[i1 == i0] = i0[i1 == i0]  # the runs held (or at their end) stay where they were
         self.done = done
         for r, pr in enumerate(self.runs):
             pr.done = int(done[r])
@@ -731,11 +742,29 @@ def run_many(
     if not runs:
         return runs
     batch = Batch(runs)
+    width = _threads(threads)
     while np.any(batch.done < batch.n):
-        batch.advance(chunk, threads)
+        batch.advance(chunk, threads, turn(batch.done, batch.n, width))
         if progress is not None:
             progress(batch.done.copy())
     return runs
+
+
+def _threads(threads: int | None) -> int:
+    most = int(getattr(numba.config, "NUMBA_NUM_THREADS", 1))
+    return max(1, min(int(threads), most)) if threads is not None else numba.get_num_threads()
+
+
+def turn(done: npt.NDArray[np.int64], n: npt.NDArray[np.int64], threads: int) -> Any:
+    """The runs to advance in the next call of :func:`run_many` (``None``: every unfinished
+    one). When the unfinished runs do not fill the threads evenly (3 runs on 2 cores), only
+    the ``threads`` runs furthest behind go on, one per thread, so that no core waits while
+    another steps two runs: 3 equal runs on 2 cores take 1.5 run-times, not 2."""
+    left = np.flatnonzero(done < n)
+    if left.size <= threads or left.size % threads == 0:
+        return None
+    behind = left[np.argsort(done[left], kind="stable")]
+    return np.sort(behind[:threads]).astype(np.int64)
 
 
 __all__ = [
@@ -752,5 +781,6 @@ __all__ = [
     "pack",
     "run",
     "run_many",
+    "turn",
     "why_not",
 ]
