@@ -49,6 +49,23 @@ def test_clme_recovers_a_known_affine_map() -> None:
     assert est.update(x[4]) is out  # the output array is reused (no allocation per tick)
 
 
+def test_fourier_series_of_many_harmonics_and_its_derivatives() -> None:
+    # 25 harmonics at phases far outside one cycle: the sum term by term with its own cosine
+    # and sine, and the derivatives against central differences of the series
+    rng = np.random.default_rng(3)
+    c = rng.standard_normal(51) / np.repeat(np.arange(1, 27), 2)[:51]
+    phi = np.linspace(-3.0, 40.0, 4001)
+    m = np.arange(1, 26)[:, None]
+    direct = c[0] + (c[1::2, None] * np.cos(2 * np.pi * m * phi)).sum(0)
+    direct += (c[2::2, None] * np.sin(2 * np.pi * m * phi)).sum(0)
+    np.testing.assert_allclose(fourier_eval(c, phi), direct, atol=1e-11)
+    h = 1e-5
+    for d in (1, 2):
+        fd = (fourier_eval(c, phi + h, d - 1) - fourier_eval(c, phi - h, d - 1)) / (2 * h)
+        scale = np.abs(fd).max()
+        np.testing.assert_allclose(fourier_eval(c, phi, d), fd, atol=1e-6 * scale)
+
+
 def test_fourier_helpers() -> None:
     phi = np.arange(64) / 64
     x = 0.3 + 0.5 * np.cos(2 * np.pi * phi) - 0.2 * np.sin(4 * np.pi * phi + 0.3)

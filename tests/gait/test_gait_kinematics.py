@@ -13,6 +13,7 @@ from srlvic.gait.signal.kinematics import (
     hip_height,
     leg_height,
     orientation_from_euler,
+    quat_from_zyx,
     world_euler_from_opensim,
 )
 
@@ -55,6 +56,29 @@ def test_angular_velocity_and_acceleration_match_differentiated_rotations() -> N
     _, wp, _ = orientation_from_euler(_angles(t + h), *_rates(t + h))
     _, wm, _ = orientation_from_euler(_angles(t - h), *_rates(t - h))
     np.testing.assert_allclose(alpha, (wp - wm) / (2 * h), atol=1e-6)
+
+
+def test_zyx_quaternion_is_the_rotation_rz_ry_rx() -> None:
+    rng = np.random.default_rng(5)
+    roll, pitch, yaw = (rng.uniform(-3.0, 3.0, 500) for _ in range(3))
+    q = quat_from_zyx(roll, pitch, yaw)
+    np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-14)
+
+    # the matrix product of the elementary rotations (independent of scipy's Euler code)
+    def rx(a):
+        return Rotation.from_rotvec(np.outer(a, [1.0, 0.0, 0.0])).as_matrix()
+
+    def ry(a):
+        return Rotation.from_rotvec(np.outer(a, [0.0, 1.0, 0.0])).as_matrix()
+
+    def rz(a):
+        return Rotation.from_rotvec(np.outer(a, [0.0, 0.0, 1.0])).as_matrix()
+
+    want = rz(yaw) @ ry(pitch) @ rx(roll)
+    np.testing.assert_allclose(Rotation.from_quat(q).as_matrix(), want, atol=1e-13)
+    # the same quaternions (same sign) as scipy's intrinsic ZYX
+    euler = Rotation.from_euler("ZYX", np.column_stack([yaw, pitch, roll])).as_quat()
+    np.testing.assert_allclose(q, euler, atol=1e-13)
 
 
 def test_euler_round_trip() -> None:

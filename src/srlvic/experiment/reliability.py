@@ -393,7 +393,12 @@ def run_case(task: MatrixTask, progress: Callable[[str], None] | None = None) ->
                     longer[n_cell] = simulate(sc, ctrl, seed=seed, n_ticks=n_cell)
                 run = simulate(faulted, ctrl, seed=seed, n_ticks=n_cell)
             cell = judge(
-                longer[n_cell], run, model.q_lower, model.q_upper, model.torque_limits, f,
+                longer[n_cell],
+                run,
+                model.q_lower,
+                model.q_upper,
+                model.torque_limits,
+                f,
                 task.case.name,
             )
             cell.notes += [

@@ -121,10 +121,27 @@ class TorsoTrajectory:
 
 
 def _interp_quat(t: Array, quat: Array, tg: Array) -> Array:
-    from scipy.spatial.transform import Rotation, Slerp
-
-    rot = Rotation.from_quat(quat)
-    out = Slerp(t, rot)(np.clip(tg, t[0], t[-1])).as_quat()
+    """Unit quaternions ``(x, y, z, w)`` at times ``tg`` [s] by spherical linear interpolation
+    between the samples ``quat`` at times ``t`` (the shorter arc, constant rate; ``tg`` held
+    to ``[t[0], t[-1]]``): the rotations of ``scipy.spatial.transform.Slerp``, with the sign of
+    the sample each segment starts from, in a few vectorised passes (Slerp builds a rotation
+    object per output sample: 3 s for the 1.2 million of a 120 s run at 10 kHz)."""
+    q = np.asarray(quat, dtype=float)
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    tg = np.clip(tg, t[0], t[-1])
+    i = np.clip(np.searchsorted(t, tg, side="right") - 1, 0, t.shape[0] - 2)
+    u = (tg - t[i]) / (t[i + 1] - t[i])
+    q0, q1 = q[i], q[i + 1]
+    d = np.einsum("ij,ij->i", q0, q1)
+    q1 = np.where((d < 0.0)[:, None], -q1, q1)  # the shorter arc
+    theta = np.arccos(np.minimum(np.abs(d), 1.0))  # half the angle between the two rotations
+    s = np.sin(theta)
+    tiny = s < 1e-12
+    s_safe = np.where(tiny, 1.0, s)
+    w0 = np.where(tiny, 1.0 - u, np.sin((1.0 - u) * theta) / s_safe)
+    w1 = np.where(tiny, u, np.sin(u * theta) / s_safe)
+    out = w0[:, None] * q0 + w1[:, None] * q1
+    out /= np.linalg.norm(out, axis=1, keepdims=True)
     return np.asarray(out, dtype=float)
 
 

@@ -68,23 +68,32 @@ def fourier_coefficients(cycle: Array, k: int = N_HARMONICS) -> Array:
 
 
 def fourier_eval(coef: Array, phase: Array, deriv: int = 0) -> Array:
-    """Fourier series (or its ``deriv``-th derivative with respect to φ, per cycle) at ``phase``."""
+    """Fourier series (or its ``deriv``-th derivative with respect to φ, per cycle) at ``phase``.
+
+    The harmonics ``cos 2πmφ, sin 2πmφ`` come from the first by the angle-addition recurrence
+    (one cosine and one sine per sample, not one per harmonic; the same values to ~1e-15·m)."""
+    if deriv not in (0, 1, 2):
+        raise ValueError("deriv must be 0, 1 or 2")
     coef = np.asarray(coef, dtype=float)
     phase = np.asarray(phase, dtype=float)
     k = (coef.shape[0] - 1) // 2
     out = np.full(phase.shape, coef[0] if deriv == 0 else 0.0)
+    if k == 0:
+        return out
+    ang = TWO_PI * phase
+    c1, s1 = np.cos(ang), np.sin(ang)
+    c, s = c1.copy(), s1.copy()
     for m in range(1, k + 1):
+        if m > 1:
+            c, s = c * c1 - s * s1, s * c1 + c * s1
         w = TWO_PI * m
         a, b = coef[2 * m - 1], coef[2 * m]
-        c, s = np.cos(w * phase), np.sin(w * phase)
         if deriv == 0:
-            out = out + a * c + b * s
+            out += a * c + b * s
         elif deriv == 1:
-            out = out + w * (-a * s + b * c)
-        elif deriv == 2:
-            out = out - w * w * (a * c + b * s)
+            out += w * (b * c - a * s)
         else:
-            raise ValueError("deriv must be 0, 1 or 2")
+            out -= w * w * (a * c + b * s)
     return out
 
 
@@ -331,6 +340,12 @@ class PhaseEstimator:
         self._ck = [float(v) for v in cal.srl_knee]
         self._ah = [float(v) * self.asymmetry for v in cal.asym_hip]
         self._ak = [float(v) * self.asymmetry for v in cal.asym_knee]
+        self._ch_a, self._ck_a, self._ah_a, self._ak_a = (
+            np.array(x, dtype=float) for x in (self._ch, self._ck, self._ah, self._ak)
+        )
+        from srlvic.gait.reference._kernels import series  # numba only once an estimator runs
+
+        self._series_kernel = series
         self._table = [float(v) for v in cal.table]
         self._f0 = 1.0 / cal.stride_time
         self._c0 = cal.hip_centre
@@ -432,32 +447,14 @@ class PhaseEstimator:
         if hip < self._min:
             self._min = hip
 
-    def _series(
-        self, phi: float, sh: list[float], sq: list[float]
-    ) -> tuple[float, float, float, float]:
-        """Values and φ-derivatives of two Fourier series (hip, knee) at ``phi``."""
-        ang = TWO_PI * phi
-        c1 = math.cos(ang)
-        s1 = math.sin(ang)
-        ck, sk = 1.0, 0.0
-        h = sh[0]
-        k = sq[0]
-        dh = 0.0
-        dk = 0.0
-        for m in range(1, self._k + 1):
-            ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
-            ah, bh = sh[2 * m - 1], sh[2 * m]
-            ak, bk = sq[2 * m - 1], sq[2 * m]
-            h += ah * ck + bh * sk
-            k += ak * ck + bk * sk
-            w = TWO_PI * m
-            dh += w * (bh * ck - ah * sk)
-            dk += w * (bk * ck - ak * sk)
-        return h, k, dh, dk
+    def _series(self, phi: float, sh: Array, sq: Array) -> tuple[float, float, float, float]:
+        """Values and φ-derivatives of two Fourier series (hip, knee) at ``phi`` (compiled:
+        :func:`srlvic.gait.reference._kernels.series`)."""
+        return self._series_kernel(phi, sh, sq, self._k)  # type: ignore[no-any-return]
 
     def _cycle(self, out: Array, f: float) -> Array:
         """The SRL side's calibrated mean cycle at the current phase (hip adapted)."""
-        h, k, dh, dk = self._series(self._phi, self._ch, self._ck)
+        h, k, dh, dk = self._series(self._phi, self._ch_a, self._ck_a)
         if self.adapt:
             scale = self._a / self._a0
             mean = self._ch[0]
@@ -512,7 +509,7 @@ class PhaseEstimator:
         i1 = 4 * ((head - j - 1) % self._nbuf)
         g = 1.0 - fr
         if self.asymmetry != 0.0:
-            h, k, dh, dk = self._series(self._phi, self._ah, self._ak)
+            h, k, dh, dk = self._series(self._phi, self._ah_a, self._ak_a)
         else:
             h, k, dh, dk = 0.0, 0.0, 0.0, 0.0
         d0 = g * buf[i0] + fr * buf[i1] + h

@@ -159,6 +159,23 @@ def _rz(c: Array, s: Array) -> Array:
     return m
 
 
+def quat_from_zyx(roll: Array, pitch: Array, yaw: Array) -> Array:
+    """Quaternions (x, y, z, w), (N, 4), of ``R = Rz(yaw) Ry(pitch) Rx(roll)`` [rad]: the product
+    ``q_z(yaw) ⊗ q_y(pitch) ⊗ q_x(roll)`` of the three elementary ones, written out (what
+    ``Rotation.from_euler("ZYX", …)`` computes, a few times faster on a million samples)."""
+    cr, sr = np.cos(0.5 * roll), np.sin(0.5 * roll)
+    cp, sp = np.cos(0.5 * pitch), np.sin(0.5 * pitch)
+    cy, sy = np.cos(0.5 * yaw), np.sin(0.5 * yaw)
+    return np.column_stack(
+        [
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+            cr * cp * cy + sr * sp * sy,
+        ]
+    )
+
+
 def orientation_from_euler(ang: Array, rate: Array, acc: Array) -> tuple[Array, Array, Array]:
     """Quaternion (x, y, z, w), angular velocity and acceleration (world axes) from Z-Y-X angles.
 
@@ -175,7 +192,7 @@ def orientation_from_euler(ang: Array, rate: Array, acc: Array) -> tuple[Array, 
     acc = np.atleast_2d(acc)
     roll, pitch, yaw = ang[:, 0], ang[:, 1], ang[:, 2]
     droll, dpitch, dyaw = rate[:, 0], rate[:, 1], rate[:, 2]
-    quat = np.asarray(Rotation.from_euler("ZYX", np.column_stack([yaw, pitch, roll])).as_quat())
+    quat = quat_from_zyx(roll, pitch, yaw)
     ez = np.array([0.0, 0.0, 1.0])
     cy, sy = np.cos(yaw), np.sin(yaw)
     cp, sp = np.cos(pitch), np.sin(pitch)
