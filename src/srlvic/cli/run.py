@@ -138,8 +138,9 @@ def run_command(
     sup = Supervisor.for_model(cfg.runtime.supervisor, sc.srl_model, sc.dt)
     meta = {"config_toml": config_to_toml(cfg), "device_options": {"bus": bus, "emulate": emulate}}
     session = Session(
-        sc, ctrl, dev, sup, cfg.runtime, duration, log, seed=cfg.simulation.seed, meta=meta
-    )
+        sc, ctrl, dev, sup, cfg.runtime, duration, log, seed=cfg.simulation.seed, meta=meta,
+        contact_threshold=cfg.simulation.step_threshold,
+    )  # fmt: skip
     if not quiet:
         session.status = print_status
     out = session.run()

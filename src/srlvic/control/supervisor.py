@@ -119,6 +119,23 @@ class Supervisor:
         channels: watchdog channel names; the first two are the actuators.
     """
 
+    tripped: bool
+    """A safe stop is latched."""
+    t_trip: float
+    """Run time of the trip that latched the current safe stop [s] (NaN: none)."""
+    t_bad: float
+    """Run time of the last tick on which a check failed [s]."""
+    t_rearm: float
+    """Run time of the last re-arm [s]."""
+    gain: float
+    """Scale of the command this tick (0 in a safe stop, rising after a re-arm) [-]."""
+    rearms: int
+    """Re-arms since the reset."""
+    clipped: int
+    """Times a joint's torque was clipped at its limit since the reset."""
+    rate_limited: int
+    """Times a joint's torque was held to the rate limit since the reset."""
+
     def __init__(
         self,
         params: SupervisorParams,
@@ -158,18 +175,7 @@ class Supervisor:
         self._step = p.torque_rate_limit * self.dt
         self.trips: list[Trip] = []
         self._seen: set[tuple[str, str]] = set()
-        self.tripped = False
-        self.t_trip = math.nan
-        self.t_bad = -math.inf
-        """Run time of the last tick on which a check failed [s]."""
-        self.t_rearm = -math.inf
-        """Run time of the last re-arm [s]."""
-        self.gain = 1.0
-        """Scale of the command this tick (0 in a safe stop, rising after a re-arm) [-]."""
-        self.rearms = 0
-        self.clipped = 0
-        self.rate_limited = 0
-        self.reset(0.0)
+        self.reset(0.0)  # the state (declared on the class) as at the start of a run
 
     @classmethod
     def for_model(

@@ -76,6 +76,8 @@ class Session:
         log_path: write the log here (``.mcap`` or ``.csv``); ``None``: keep it in memory only.
         seed: recorded in the log.
         meta: extra metadata for the log's start record (configuration, gait …).
+        contact_threshold: on hardware (no true contact), the measured foot force above which
+            the log marks contact [N] (``simulation.step_threshold``, as the metrics use it).
     """
 
     def __init__(
@@ -89,7 +91,11 @@ class Session:
         log_path: str | Path | None = None,
         seed: int = 0,
         meta: dict[str, Any] | None = None,
+        contact_threshold: float = 10.0,
     ) -> None:
+        if not contact_threshold > 0.0:
+            raise ValueError(f"contact_threshold = {contact_threshold}: must be > 0 [N]")
+        self._contact_threshold = float(contact_threshold)
         dt = scenario.dt
         n = min(scenario.n_ticks, round(duration / dt))
         if n < 1:
@@ -188,7 +194,7 @@ class Session:
             d["grf"][i, 2] = meas.f_foot
             d["f_int"][i] = math.nan
             d["foot"][i] = math.nan
-            d["contact"][i] = meas.f_foot > 10.0
+            d["contact"][i] = meas.f_foot > self._contact_threshold
             d["tau_plant"][i] = math.nan
         d["tau"][i, 0] = sent0
         d["tau"][i, 1] = sent1

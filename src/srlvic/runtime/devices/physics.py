@@ -91,6 +91,29 @@ COMMAND = Layout(
 """What the host (or the CAN emulator's frame handler) commands, per joint."""
 
 
+def write_command(
+    c: dict[str, np.ndarray],
+    j: int,
+    mode: int,
+    p: float,
+    v: float,
+    kp: float,
+    kd: float,
+    tau: float,
+    stamp: float,
+) -> None:
+    """Joint ``j``'s command into the :data:`COMMAND` views ``c``: its mode, MIT fields
+    ``p`` [rad], ``v`` [rad/s], ``kp`` [N·m/rad], ``kd`` [N·m·s/rad], ``tau`` (feed-forward or
+    torque) [N·m], and its run time ``stamp`` [s]."""
+    c["mode"][j] = mode
+    c["p"][j] = p
+    c["v"][j] = v
+    c["kp"][j] = kp
+    c["kd"][j] = kd
+    c["tau_ff"][j] = tau
+    c["stamp"][j] = stamp
+
+
 class Mailbox:
     """One writer, any readers: a payload behind a sequence counter in ``buf[0]``."""
 
@@ -188,14 +211,7 @@ class PlantCore:
         self, j: int, mode: int, p: float, v: float, kp: float, kd: float, tau: float, t: float
     ) -> None:
         """Command joint ``j`` directly (the CAN emulator's frame handler)."""
-        c = self.c
-        c["mode"][j] = mode
-        c["p"][j] = p
-        c["v"][j] = v
-        c["kp"][j] = kp
-        c["kd"][j] = kd
-        c["tau_ff"][j] = tau
-        c["stamp"][j] = t
+        write_command(self.c, j, mode, p, v, kp, kd, tau, t)
 
     def joint_torque(self, j: int, now: float) -> float:
         """Torque drive ``j`` applies at run time ``now`` [N·m]: 0 without a command or after the
@@ -465,5 +481,6 @@ __all__ = [
     "PhysicsRunner",
     "PlantCore",
     "StateView",
+    "write_command",
     "serve",
 ]

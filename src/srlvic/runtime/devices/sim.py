@@ -14,7 +14,14 @@ import math
 import numpy as np
 
 from srlvic.runtime.clock import perf_counter
-from srlvic.runtime.devices.physics import COMMAND, Mailbox, PhysicsRunner, PlantCore, StateView
+from srlvic.runtime.devices.physics import (
+    COMMAND,
+    Mailbox,
+    PhysicsRunner,
+    PlantCore,
+    StateView,
+    write_command,
+)
 from srlvic.runtime.interface import (
     ActuatorCapabilities,
     ActuatorState,
@@ -41,14 +48,7 @@ class CommandPort:
 
     def send(self, j: int, mode: int, p: float, v: float, kp: float, kd: float, tau: float) -> None:
         """Command joint ``j`` now."""
-        c = self.c
-        c["mode"][j] = mode
-        c["p"][j] = p
-        c["v"][j] = v
-        c["kp"][j] = kp
-        c["kd"][j] = kd
-        c["tau_ff"][j] = tau
-        c["stamp"][j] = perf_counter() - self.t0
+        write_command(self.c, j, mode, p, v, kp, kd, tau, perf_counter() - self.t0)
         self.box.write(self.payload)
 
 
