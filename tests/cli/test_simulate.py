@@ -109,3 +109,28 @@ def test_existing_non_empty_output_needs_force(tmp_path):
     res = _run([*SHORT, "--out", str(out)])
     assert res.exit_code == 2 and "--force" in res.stderr
     assert (out / "keep.txt").read_text() == "mine"
+
+
+@pytest.mark.parametrize("cores", [{0}, {0, 1}])
+def test_the_report_is_the_same_with_the_animation_in_a_second_process(
+    tmp_path, monkeypatch, cores
+):
+    # one core: figures, then the animation, in this process; two: the animation renders in a
+    # second process beside the figures. Either way: every figure, and the walk in the page
+    import tempfile
+
+    import srlvic.cli.simulate as sim_cli
+
+    monkeypatch.setattr(sim_cli, "_cores", lambda: cores)
+    scratch = tmp_path / "scratch"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    out = tmp_path / "run"
+    res = _run(["--duration", "2", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    names = {p.name for p in out.iterdir()}
+    for fig in ("joint_trajectories", "interaction_force", "vic_impedance", "step_metrics"):
+        assert {f"{fig}.png", f"{fig}.pdf"} <= names
+    page = (out / "report.html").read_text()
+    assert 'id="animation"' in page and "The walk from t = " in page
+    assert not list(scratch.iterdir())  # no temporary left behind

@@ -150,7 +150,7 @@ def register(app: typer.Typer) -> None:
             raise fail(f"--loop {loop}: expected auto, compiled or python")
         if out is not None and out.exists() and any(out.iterdir()) and not force:
             raise fail(f"{out}: output folder exists and is not empty (use --force)")
-        from srlvic.experiment.assemble import prepare, run_controllers, write_results
+        from srlvic.experiment.assemble import prepare, run_controllers
         from srlvic.experiment.config import load_config, merge_dicts, parse_set
 
         gait_keys = {
@@ -200,12 +200,7 @@ def register(app: typer.Typer) -> None:
         for kind, log in results.logs.items():
             if log.meta.get("loop_reason") and loop == "auto":
                 console.print(f"{kind}: Python loop ({log.meta['loop_reason']})")
-        write_results(results, out, force=force, figures=figures)
-        if report:
-            from srlvic.experiment.report import write_run_report
-
-            with console.status("writing report.html"):
-                write_run_report(out, recording=prepared.recording)
+        write_outputs(results, out, force, figures, report, prepared.recording, console)
         if as_json:
             sys.stdout.write(json.dumps(results.summary_json(), indent=2) + "\n")
             return
@@ -239,3 +234,51 @@ def register(app: typer.Typer) -> None:
 
 
 __all__ = ["register"]
+
+
+def write_outputs(
+    results: Any, out: Path, force: bool, figures: bool, report: bool, recording: Any, console: Any
+) -> None:
+    """The results folder, its figures and its report. With two cores or more the report's
+    animation renders in a second process while this one draws the figures (each takes
+    about 10 s on a slow machine); the files are the same either way."""
+    from srlvic.experiment.assemble import write_figures, write_results
+
+    parallel = report and figures and len(_cores()) >= 2
+    write_results(results, out, force=force, figures=figures and not parallel)
+    if not report:
+        return
+    from srlvic.experiment.report import write_run_report
+
+    if not parallel:
+        with console.status("writing report.html"):
+            write_run_report(out, recording=recording)
+        return
+    import multiprocessing as mp
+    import shutil
+    import tempfile
+    from concurrent.futures import ProcessPoolExecutor
+
+    from srlvic.experiment.animate import default_video_suffix
+    from srlvic.experiment.report import render_walk
+
+    tmp = Path(tempfile.mkdtemp(prefix="srlvic-walk-"))
+    try:
+        with ProcessPoolExecutor(1, mp_context=mp.get_context("spawn")) as pool:
+            job = pool.submit(render_walk, out, tmp / f"walk{default_video_suffix()}", recording)
+            with console.status("drawing the figures (the animation renders beside)"):
+                write_figures(results, out)
+            with console.status("writing report.html"):
+                walk = job.result()
+                write_run_report(out, recording=recording, walk=walk)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _cores() -> set[int]:
+    import os
+
+    try:
+        return os.sched_getaffinity(0)
+    except AttributeError:  # not Linux
+        return set(range(os.cpu_count() or 1))

@@ -30,6 +30,7 @@ import math
 import platform
 import time
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -471,31 +472,61 @@ def _figures_html(folder: Any) -> str:
     return "".join(parts)
 
 
-def _animation_html(folder: Any) -> str:
-    """The walk, every controller side by side, about two strides from the middle of the run."""
-    import tempfile
+@dataclass(frozen=True)
+class Walk:
+    """The report's animation, rendered: its file and what its caption says."""
 
-    from srlvic.experiment.animate import animate, default_video_suffix
+    path: Path
+    t0: float
+    """First frame's run time [s]."""
+    t1: float
+    """Last frame's run time [s]."""
+    n_frames: int
+    fps: float
+    """Frames per second of video."""
+
+
+def render_walk(results: Path, out: Path, recording: Any = None) -> Walk:
+    """Render the report's animation of the results folder ``results`` into ``out`` (its suffix
+    the format). A function of files only, so that ``srlvic simulate`` can run it in a second
+    process while it draws the figures."""
+    from srlvic.experiment.animate import read_folder
+
+    folder = read_folder(Path(results), recording=recording)
+    stride = folder.summary.get("gait", {}).get("stride_time_s")
+    for log in folder.logs.values():
+        log.meta["stride_time_s"] = stride
+    return _render_walk(folder, Path(out))
+
+
+def _render_walk(folder: Any, out: Path) -> Walk:
+    """Every controller side by side, about two strides from the middle of the run."""
+    from srlvic.experiment.animate import animate
     from srlvic.experiment.plots import default_window
 
-    suffix = default_video_suffix()
-    fmt = suffix.lstrip(".")
+    fmt = out.suffix.lstrip(".")
     log = next(iter(folder.logs.values()))
     start, length = default_window(log, ANIMATION_STRIDES)
+    walk = animate(
+        folder.path, out, list(folder.logs), start, start + length, ANIMATION_FPS[fmt],
+        folder=folder,
+    )  # fmt: skip
+    return Walk(out, float(walk.times[0]), float(walk.times[-1]), walk.n_frames, walk.fps)
+
+
+def _animation_html(folder: Any, walk: Walk | None = None) -> str:
+    """The walk (:func:`render_walk`; ``walk``: already rendered) embedded in the page."""
+    import tempfile
+
+    from srlvic.experiment.animate import default_video_suffix
+
     with tempfile.TemporaryDirectory(prefix="srlvic-report-") as d:
-        out = Path(d) / f"walk{suffix}"
-        walk = animate(
-            folder.path,
-            out,
-            list(folder.logs),
-            start,
-            start + length,
-            ANIMATION_FPS[fmt],
-            folder=folder,
-        )
-        data = out.read_bytes()
+        if walk is None:
+            walk = _render_walk(folder, Path(d) / f"walk{default_video_suffix()}")
+        data = walk.path.read_bytes()
+    fmt = walk.path.suffix.lstrip(".")
     caption = (
-        f"The walk from t = {walk.times[0]:.2f} s to {walk.times[-1]:.2f} s, real time "
+        f"The walk from t = {walk.t0:.2f} s to {walk.t1:.2f} s, real time "
         f"({walk.n_frames} frames at {walk.fps:g} frames/s). "
         + (folder.recording_note if folder.recording is None else "")
     )
@@ -542,8 +573,9 @@ def _reproduce_html(folder: Any) -> str:
     )
 
 
-def run_report_html(folder: Any, animation: bool = True) -> str:
-    """The page of a results folder already read (:func:`srlvic.experiment.animate.read_folder`)."""
+def run_report_html(folder: Any, animation: bool = True, walk: Walk | None = None) -> str:
+    """The page of a results folder already read (:func:`srlvic.experiment.animate.read_folder`;
+    ``walk``: its animation already rendered)."""
     summaries = folder.summary["controllers"]
     gait = folder.summary.get("gait", {})
     plotly = plotly_script()
@@ -560,7 +592,7 @@ def run_report_html(folder: Any, animation: bool = True) -> str:
         metrics_html(summaries),
     ]
     if animation:
-        parts += ["<h2>The walk</h2>", _animation_html(folder)]
+        parts += ["<h2>The walk</h2>", _animation_html(folder, walk)]
     parts.append("<h2>Traces (zoom: drag; reset: double-click)</h2>")
     if plotly is not None:
         spec = traces_spec(folder.logs, cfg.simulation.step_threshold)
@@ -586,12 +618,15 @@ def run_report_html(folder: Any, animation: bool = True) -> str:
     return page(f"srlvic run {folder.path.name}", "".join(parts), plotly or "")
 
 
-def write_run_report(results: Path, animation: bool = True, recording: Any = None) -> Path:
+def write_run_report(
+    results: Path, animation: bool = True, recording: Any = None, walk: Walk | None = None
+) -> Path:
     """Write ``results/report.html`` for a results folder of ``srlvic simulate``.
 
     Args:
         animation: embed the animation of the walk.
         recording: the gait recording the run used, if at hand (else reloaded).
+        walk: the animation, already rendered (:func:`render_walk`); else rendered here.
     """
     from srlvic.experiment.animate import read_folder
 
@@ -599,11 +634,12 @@ def write_run_report(results: Path, animation: bool = True, recording: Any = Non
     stride = folder.summary.get("gait", {}).get("stride_time_s")
     for log in folder.logs.values():
         log.meta["stride_time_s"] = stride
-    return write_page(folder.path / REPORT_FILE, run_report_html(folder, animation))
+    return write_page(folder.path / REPORT_FILE, run_report_html(folder, animation, walk))
 
 
 __all__ = [
     "REPORT_FILE",
+    "Walk",
     "data_uri",
     "envelope",
     "esc",
@@ -614,6 +650,7 @@ __all__ = [
     "page",
     "plotly_html",
     "plotly_script",
+    "render_walk",
     "run_report_html",
     "status_badge",
     "table_html",

@@ -542,6 +542,11 @@ def pack(scenario: Any, controller: Any, seed: int, n_ticks: int) -> Packed:
         kh.reset(q_d[0], v_d[0], 0, y0, yd0)
         pp, hcfg, hst, ring, queue, work = kh.p, kh.cfg, kh.st, kh.ring, kh.queue, kh.work
         tq, tv, ta = kh.tq, kh.tv, kh.ta
+    # only the rows the run reads (views, not copies): a batch concatenates what it is given
+    sub = sc.plant.substeps if kind == PLANT_IDEAL else int(hcfg[hk.H_NSUB])
+    rows = min(tq.shape[0], int(n_ticks) * sub + 2)
+    tq, tv, ta = tq[:rows], tv[:rows], ta[:rows]
+    q_d, v_d, a_d = q_d[: n_ticks + 1], v_d[: n_ticks + 1], a_d[: n_ticks + 1]
     cp, ccfg, cst = cc.pack(controller)
     src = controller.phase_source
     if isinstance(src, NetworkPhaseSource):
