@@ -5,6 +5,7 @@ estimate's initial lock, the first half second)."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from srlvic.gait.reference.estimators import make_estimator, reference_trajectory
 from srlvic.gait.reference.normative import normative_gait
@@ -39,3 +40,34 @@ def test_shared_opensim_loop_has_no_jump(shared):
     q, _, _ = reference_trajectory(rec, make_estimator("phase", dt=DT), DT)
     own = _max_step(np.column_stack([rec.healthy.hip, rec.healthy.knee]))
     assert _max_step(q) < 1.5 * own + 0.05
+
+
+def _python_loop(rec, est, dt):
+    """The reference tick by tick through the estimator's own ``update`` (the online path)."""
+    from srlvic.gait.signal.cycles import resample
+    from srlvic.gait.signal.filters import CausalDifferentiator
+
+    x = resample(rec, dt).healthy.state()
+    est.reset()
+    diff = CausalDifferentiator(dt, 2)
+    q, v, a = (np.empty((x.shape[0], 2)) for _ in range(3))
+    for k in range(x.shape[0]):
+        y = est.update(x[k])
+        q[k], v[k] = y[:2], y[2:]
+        a[k] = diff.update(v[k])
+    return q, v, a
+
+
+@pytest.mark.parametrize(
+    "options",
+    [{}, {"mode": "cycle"}, {"adapt": False}, {"asymmetry": 0.0}, {"bandwidth": 1.5}],
+)
+def test_the_compiled_reference_is_the_tick_by_tick_one(options):
+    # a walk whose strides vary (the delay follows each stride time), through the warm-up and
+    # the blend; compared to the bit
+    rec = normative_gait(speed_m_s=0.9, duration=8.0, rate=1000.0, variability=0.08, seed=2)
+    est = make_estimator("phase", dt=DT, **options)
+    want = _python_loop(rec, est, DT)
+    got = reference_trajectory(rec, make_estimator("phase", dt=DT, **options), DT)
+    for w, g in zip(want, got, strict=True):
+        np.testing.assert_array_equal(g, w)

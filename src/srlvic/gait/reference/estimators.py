@@ -155,6 +155,8 @@ def reference_trajectory(
         set_dt(dt)
     r = resample(rec, dt)
     x = r.healthy.state()
+    if type(estimator) is PhaseEstimator:  # the same loop, compiled (not a subclass: its own)
+        return estimator.trajectory(x, accel_cutoff)
     n = r.n
     q = np.empty((n, 2))
     v = np.empty((n, 2))

@@ -384,6 +384,36 @@ class PhaseEstimator:
         self._lag = -1.0
         self._blend = 0.0
 
+    def trajectory(self, x_h: Array, accel_cutoff: float) -> tuple[Array, Array, Array]:
+        """``q_d, q̇_d, q̈_d`` (each (N, 2)) of the healthy leg's states ``x_h`` (N, 4) fed one by
+        one from :meth:`reset` through :meth:`update`, with ``q̈_d`` from ``q̇_d`` by a
+        :class:`~srlvic.gait.signal.filters.CausalDifferentiator` of cutoff ``accel_cutoff``
+        [Hz]: the same operations in the same order, compiled
+        (:func:`srlvic.gait.reference._kernels.reference`; 120 s of walk in milliseconds, not
+        seconds). The estimator is left reset."""
+        from srlvic.gait.reference import _kernels as kn
+
+        if not (accel_cutoff > 0.0 and math.isfinite(accel_cutoff)):
+            raise ValueError(f"accel_cutoff = {accel_cutoff!r}: must be positive [Hz]")
+        x = np.ascontiguousarray(x_h, dtype=float)
+        if x.ndim != 2 or x.shape[1] != 4:
+            raise ValueError(f"x_h has shape {x.shape}: expected (N, 4)")
+        self.reset()
+        par = np.zeros(kn.P_SIZE)
+        par[kn.P_DT], par[kn.P_KP], par[kn.P_KI] = self.dt, self._kp, self._ki
+        par[kn.P_F0], par[kn.P_C0], par[kn.P_A0] = self._f0, self._c0, self._a0
+        par[kn.P_PSI0], par[kn.P_STEP] = self._psi0, self._step
+        par[kn.P_ADAPT] = 1.0 if self.adapt else 0.0
+        par[kn.P_DELAY] = 1.0 if self.mode == "delay" else 0.0
+        n = x.shape[0]
+        q, v, a = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
+        kn.reference(
+            x, par, self._ch_a, self._ck_a, self._ah_a, self._ak_a, np.array(self._table),
+            self._k, self._nbuf, self.asymmetry != 0.0,
+            math.exp(-2.0 * math.pi * accel_cutoff * self.dt), LAG_RATE, BLEND_S, q, v, a,
+        )  # fmt: skip
+        return q, v, a
+
     @property
     def phase(self) -> float:
         """Current phase estimate [cycles, 0 … 1)."""

@@ -230,13 +230,18 @@ def euler_from_orientation(quat: Array, omega: Array, alpha: Array) -> tuple[Arr
     ez = np.tile(np.array([0.0, 0.0, 1.0]), (n, 1))
     a_y = np.column_stack([-sy, cy, np.zeros(n)])
     a_x = np.column_stack([cy * cp, sy * cp, -sp])
-    basis = np.stack([a_x, a_y, ez], axis=2)  # columns: roll, pitch, yaw axes
-    rates = np.linalg.solve(basis, omega[:, :, None])[:, :, 0]
+
+    def solve(w: Array) -> Array:
+        # w = roll' a_x + pitch' a_y + yaw' e_z, solved in closed form (cp ≠ 0)
+        d_roll = (w[:, 0] * cy + w[:, 1] * sy) / cp
+        return np.column_stack([d_roll, w[:, 1] * cy - w[:, 0] * sy, w[:, 2] + sp * d_roll])
+
+    rates = solve(omega)
     droll, dpitch, dyaw = rates[:, 0], rates[:, 1], rates[:, 2]
     w1 = dyaw[:, None] * ez
     w2 = w1 + dpitch[:, None] * a_y
     rest = alpha - dpitch[:, None] * np.cross(w1, a_y) - droll[:, None] * np.cross(w2, a_x)
-    accs = np.linalg.solve(basis, rest[:, :, None])[:, :, 0]
+    accs = solve(rest)
     ang = np.column_stack([roll, pitch, yaw])
     return ang, rates, accs
 

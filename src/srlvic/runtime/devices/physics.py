@@ -481,6 +481,6 @@ __all__ = [
     "PhysicsRunner",
     "PlantCore",
     "StateView",
-    "write_command",
     "serve",
+    "write_command",
 ]
