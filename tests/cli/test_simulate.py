@@ -134,3 +134,25 @@ def test_the_report_is_the_same_with_the_animation_in_a_second_process(
     page = (out / "report.html").read_text()
     assert 'id="animation"' in page and "The walk from t = " in page
     assert not list(scratch.iterdir())  # no temporary left behind
+
+
+def test_a_helper_process_that_died_costs_only_time(tmp_path, monkeypatch):
+    # the animation's helper process is gone (a script without a __main__ guard, killed …):
+    # the report renders it here, and the run's outputs are complete
+    from concurrent.futures.process import BrokenProcessPool
+
+    import srlvic.cli.simulate as sim_cli
+
+    class Dead:
+        def submit(self, *args, **kwargs):
+            raise BrokenProcessPool("the helper died")
+
+        def shutdown(self, **kwargs):
+            pass
+
+    monkeypatch.setattr(sim_cli, "report_helper", lambda wanted: Dead() if wanted else None)
+    out = tmp_path / "run"
+    res = _run(["--duration", "2", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    page = (out / "report.html").read_text()
+    assert 'id="animation"' in page and (out / "joint_trajectories.png").is_file()

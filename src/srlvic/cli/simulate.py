@@ -173,34 +173,41 @@ def register(app: typer.Typer) -> None:
             out = Path("srlvic-results") / time.strftime("%Y%m%d-%H%M%S")
         if out.exists() and any(out.iterdir()) and not force:
             raise fail(f"{out}: output folder exists and is not empty (use --force)")
-        prepared = prepare(cfg)
-        for note in prepared.recording.notes:
-            if any(word in note for word in ATTENTION):
-                print(f"srlvic: note: {note}", file=sys.stderr)
-        from rich.console import Console
-        from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+        # the report's animation will render in a second process: start it now, so that its
+        # imports overlap the preparation (one core idles then)
+        helper = report_helper(report and figures)
+        try:
+            prepared = prepare(cfg)
+            for note in prepared.recording.notes:
+                if any(word in note for word in ATTENTION):
+                    print(f"srlvic: note: {note}", file=sys.stderr)
+            from rich.console import Console
+            from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-        console = Console(stderr=True, quiet=as_json)
-        with Progress(
-            TextColumn("{task.description}"),
-            BarColumn(),
-            TextColumn("{task.percentage:>3.0f}%"),
-            TimeRemainingColumn(),
-            console=console,
-            transient=as_json,
-        ) as progress:
-            tasks: dict[str, Any] = {}
+            console = Console(stderr=True, quiet=as_json)
+            with Progress(
+                TextColumn("{task.description}"),
+                BarColumn(),
+                TextColumn("{task.percentage:>3.0f}%"),
+                TimeRemainingColumn(),
+                console=console,
+                transient=as_json,
+            ) as progress:
+                tasks: dict[str, Any] = {}
 
-            def on_progress(kind: str, done: int, total: int) -> None:
-                if kind not in tasks:
-                    tasks[kind] = progress.add_task(f"{kind:9s}", total=total)
-                progress.update(tasks[kind], completed=done)
+                def on_progress(kind: str, done: int, total: int) -> None:
+                    if kind not in tasks:
+                        tasks[kind] = progress.add_task(f"{kind:9s}", total=total)
+                    progress.update(tasks[kind], completed=done)
 
-            results = run_controllers(cfg, prepared, on_progress, loop=loop)
-        for kind, log in results.logs.items():
-            if log.meta.get("loop_reason") and loop == "auto":
-                console.print(f"{kind}: Python loop ({log.meta['loop_reason']})")
-        write_outputs(results, out, force, figures, report, prepared.recording, console)
+                results = run_controllers(cfg, prepared, on_progress, loop=loop)
+            for kind, log in results.logs.items():
+                if log.meta.get("loop_reason") and loop == "auto":
+                    console.print(f"{kind}: Python loop ({log.meta['loop_reason']})")
+            write_outputs(results, out, force, figures, report, prepared.recording, console, helper)
+        finally:
+            if helper is not None:
+                helper.shutdown(cancel_futures=True)
         if as_json:
             sys.stdout.write(json.dumps(results.summary_json(), indent=2) + "\n")
             return
@@ -236,15 +243,40 @@ def register(app: typer.Typer) -> None:
 __all__ = ["register"]
 
 
+def report_helper(wanted: bool) -> Any:
+    """A worker process for the report's animation (``None`` unless ``wanted`` and two cores or
+    more are there), already importing what it needs."""
+    if not wanted or len(_cores()) < 2:
+        return None
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    pool = ProcessPoolExecutor(1, mp_context=mp.get_context("spawn"))
+    pool.submit(_warm_up)
+    return pool
+
+
+def _warm_up() -> None:
+    import srlvic.experiment.animate
+    import srlvic.experiment.report  # noqa: F401
+
+
 def write_outputs(
-    results: Any, out: Path, force: bool, figures: bool, report: bool, recording: Any, console: Any
+    results: Any,
+    out: Path,
+    force: bool,
+    figures: bool,
+    report: bool,
+    recording: Any,
+    console: Any,
+    helper: Any = None,
 ) -> None:
-    """The results folder, its figures and its report. With two cores or more the report's
-    animation renders in a second process while this one draws the figures (each takes
-    about 10 s on a slow machine); the files are the same either way."""
+    """The results folder, its figures and its report. With a ``helper`` process
+    (:func:`report_helper`) the report's animation renders there while this one draws the
+    figures (each takes about 10 s on a slow machine); the files are the same either way."""
     from srlvic.experiment.assemble import write_figures, write_results
 
-    parallel = report and figures and len(_cores()) >= 2
+    parallel = report and figures and helper is not None
     write_results(results, out, force=force, figures=figures and not parallel)
     if not report:
         return
@@ -254,23 +286,27 @@ def write_outputs(
         with console.status("writing report.html"):
             write_run_report(out, recording=recording)
         return
-    import multiprocessing as mp
     import shutil
     import tempfile
-    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
 
     from srlvic.experiment.animate import default_video_suffix
     from srlvic.experiment.report import render_walk
 
     tmp = Path(tempfile.mkdtemp(prefix="srlvic-walk-"))
     try:
-        with ProcessPoolExecutor(1, mp_context=mp.get_context("spawn")) as pool:
-            job = pool.submit(render_walk, out, tmp / f"walk{default_video_suffix()}", recording)
-            with console.status("drawing the figures (the animation renders beside)"):
-                write_figures(results, out)
-            with console.status("writing report.html"):
-                walk = job.result()
-                write_run_report(out, recording=recording, walk=walk)
+        try:
+            job = helper.submit(render_walk, out, tmp / f"walk{default_video_suffix()}", recording)
+        except BrokenProcessPool:  # the helper died (a script without a __main__ guard …)
+            job = None
+        with console.status("drawing the figures (the animation renders beside)"):
+            write_figures(results, out)
+        with console.status("writing report.html"):
+            try:
+                walk = job.result() if job is not None else None
+            except BrokenProcessPool:
+                walk = None  # rendered here instead
+            write_run_report(out, recording=recording, walk=walk)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
