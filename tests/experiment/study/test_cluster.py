@@ -179,8 +179,15 @@ def test_runs_of_a_lost_node_without_retries_fail_and_a_rerun_fills_them_in(
     cluster: Any, data: Path, reference: Path, tmp_path: Path
 ) -> None:
     study = data / "study" / "s.toml"
-    report = _lose_a_node_mid_study(cluster, study, tmp_path, attempts=1)
-    assert report.failed, "no run was lost with the node"
+    # the node is killed when the first run returns; whether one of its runs is then still in
+    # flight is a race (fast runs can all be done, or the node not yet given one): up to three
+    # tries, each on a node of its own and into a folder of its own
+    for attempt in range(3):
+        tmp_path = tmp_path.parent / f"{tmp_path.name}-{attempt}"
+        report = _lose_a_node_mid_study(cluster, study, tmp_path, attempts=1)
+        if report.failed:
+            break
+    assert report.failed, "no run was lost with the node in three tries"
     for h in report.failed:
         rec = read_record(tmp_path, h)
         assert rec is not None and rec["status"] == "failed" and rec["error"].startswith("Ray: ")
