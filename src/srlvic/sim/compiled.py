@@ -710,8 +710,7 @@ class Batch:
         done = np.zeros_like(i0)
         old = numba.get_num_threads()
         if threads is not None:
-            most = int(getattr(numba.config, "NUMBA_NUM_THREADS", 1))
-            numba.set_num_threads(max(1, min(int(threads), most)))
+            numba.set_num_threads(_threads(threads))
         try:
             run_batch(
                 i0, i1, j0, a["kind"], a["dt"], a["pp"], a["icfg"], a["ist"], a["hcfg"],
@@ -756,6 +755,7 @@ def run_many(
 
 
 def _threads(threads: int | None) -> int:
+    """``threads`` held to 1 … numba's thread count (``None``: the number now in use)."""
     most = int(getattr(numba.config, "NUMBA_NUM_THREADS", 1))
     return max(1, min(int(threads), most)) if threads is not None else numba.get_num_threads()
 
