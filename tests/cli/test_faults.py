@@ -48,6 +48,7 @@ def test_json_is_the_documented_document(tmp_path):
         (["--set", "nonsense"], "KEY=VALUE"),
         (["--gait", "/no/such/walk.mot"], "walk.mot"),
         (["--rearm", "-1"], "--rearm"),
+        (["--rearm-ramp", "-0.1"], "--rearm-ramp"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(args, needle):
@@ -55,3 +56,14 @@ def test_bad_input_exits_2_with_one_line(args, needle):
     assert res.exit_code == 2, res.output
     err = res.stderr.strip()
     assert len(err.splitlines()) == 1 and needle in err, err
+
+
+def test_the_cli_re_arms_as_the_matrix_documents():
+    """`srlvic faults` defaults to the matrix's re-arm (reliability.REARM_AFTER, REARM_RAMP)."""
+    import typer
+
+    from srlvic.experiment import reliability as rel
+
+    cmd = typer.main.get_command(app).commands["faults"]  # type: ignore[attr-defined]
+    defaults = {p.name: p.default for p in cmd.params}
+    assert defaults["rearm"] == rel.REARM_AFTER and defaults["rearm_ramp"] == rel.REARM_RAMP

@@ -71,7 +71,11 @@ def register(app: typer.Typer) -> None:
                 help="The supervisor re-arms after this long without a failed check [s] "
                 "(0: a safe stop stays latched, as on the robot)."
             ),
-        ] = 0.2,
+        ] = 0.05,
+        rearm_ramp: Annotated[
+            float,
+            typer.Option(help="After a re-arm the command ramps up from zero over this long [s]."),
+        ] = 0.1,
         jobs: Annotated[
             int, typer.Option(help="Worker processes (recordings run in parallel).")
         ] = 1,
@@ -103,6 +107,8 @@ def register(app: typer.Typer) -> None:
             raise fail(f"--at {at}: must be >= 0 [s]")
         if not rearm >= 0:
             raise fail(f"--rearm {rearm}: must be >= 0 [s] (0: latched)")
+        if not 0 <= rearm_ramp <= 5:
+            raise fail(f"--rearm-ramp {rearm_ramp}: must be in [0, 5] [s]")
         if jobs < 1:
             raise fail(f"--jobs {jobs}: at least 1")
         overrides = parse_set(set_)
@@ -111,7 +117,9 @@ def register(app: typer.Typer) -> None:
             sim["controllers"] = [c.strip() for c in controllers.split(",") if c.strip()]
         extra = {
             "simulation": sim,
-            "runtime": {"supervisor": {"rearm_after": rearm if rearm > 0 else None}},
+            "runtime": {
+                "supervisor": {"rearm_after": rearm if rearm > 0 else None, "rearm_ramp": rearm_ramp}
+            },
         }
         overrides = merge_dicts(overrides, extra)
         cfg = load_config(config, overrides)  # validated once, before anything runs

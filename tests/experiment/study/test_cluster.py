@@ -148,20 +148,51 @@ def test_study_on_isolated_nodes_equals_the_local_pool(
     _tables_equal(reference, out)
 
 
+def _running_a_run(raylet_pid: int) -> bool:
+    """A worker process of the raylet ``raylet_pid`` runs a study run now: Ray titles a worker
+    after the task it executes (``ray::ray_task``; ``ray::IDLE`` between tasks)."""
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            ppid = int((proc / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            title = (proc / "cmdline").read_bytes().split(b"\0")[0]
+        except (OSError, ValueError, IndexError):
+            continue  # the process ended meanwhile
+        if ppid == raylet_pid and title.startswith(b"ray::ray_task"):
+            return True
+    return False
+
+
 def _lose_a_node_mid_study(cluster: Any, study: Path, out: Path, attempts: int) -> Any:
-    """Run the study on the cluster plus one more node, which is killed when the first run
-    returns (every node then runs or has just been given a run: 6 runs on 4 CPUs)."""
+    """Run the study on the cluster plus one more node, which is killed while one of its
+    workers runs a study run (6 runs on 4 CPUs: every node is given one at the start)."""
+    import threading
+    import time
+
     node = cluster.add_node(num_cpus=1)
     cluster.wait_for_nodes()
-    lost: list[bool] = []
+    raylet_pid = node.all_processes["raylet"][0].process.pid
+    lost = threading.Event()
+    done = threading.Event()
 
-    def kill(rec: dict[str, Any]) -> None:
-        if not lost:
-            cluster.remove_node(node, allow_graceful=False)
-            lost.append(True)
+    def watch() -> None:
+        while not done.is_set():
+            if _running_a_run(raylet_pid):
+                cluster.remove_node(node, allow_graceful=False)
+                lost.set()
+                return
+            time.sleep(0.005)
 
-    plan = load_study(study)
-    return run_study(plan, out, ray="auto", on_result=kill, attempts=attempts)
+    watcher = threading.Thread(target=watch, daemon=True)
+    watcher.start()
+    try:
+        report = run_study(load_study(study), out, ray="auto", attempts=attempts)
+    finally:
+        done.set()
+        watcher.join()
+    assert lost.is_set(), "the added node never ran a study run"
+    return report
 
 
 def test_runs_of_a_lost_node_are_retried(
@@ -175,24 +206,12 @@ def test_runs_of_a_lost_node_are_retried(
     _tables_equal(reference, tmp_path)
 
 
-@pytest.mark.xfail(
-    reason="timing race: the killed node may hold no run in flight when the first run returns "
-    "(seen in CI after this release's faster runs); the retry test above covers the loss",
-    strict=False,
-)
 def test_runs_of_a_lost_node_without_retries_fail_and_a_rerun_fills_them_in(
     cluster: Any, data: Path, reference: Path, tmp_path: Path
 ) -> None:
     study = data / "study" / "s.toml"
-    # the node is killed when the first run returns; whether one of its runs is then still in
-    # flight is a race (fast runs can all be done, or the node not yet given one): up to three
-    # tries, each on a node of its own and into a folder of its own
-    for attempt in range(3):
-        tmp_path = tmp_path.parent / f"{tmp_path.name}-{attempt}"
-        report = _lose_a_node_mid_study(cluster, study, tmp_path, attempts=1)
-        if report.failed:
-            break
-    assert report.failed, "no run was lost with the node in three tries"
+    report = _lose_a_node_mid_study(cluster, study, tmp_path, attempts=1)
+    assert report.failed, "the run in flight on the lost node did not fail"
     for h in report.failed:
         rec = read_record(tmp_path, h)
         assert rec is not None and rec["status"] == "failed" and rec["error"].startswith("Ray: ")
