@@ -66,6 +66,32 @@ def test_fourier_series_of_many_harmonics_and_its_derivatives() -> None:
         np.testing.assert_allclose(fourier_eval(c, phi, d), fd, atol=1e-6 * scale)
 
 
+def test_compiled_fourier_gives_the_series_and_both_derivatives() -> None:
+    """`fourier_all` (the normative gait's one-pass kernel) against the direct sum of cosines
+    and sines and against central differences of itself."""
+    from srlvic.gait.reference._kernels import fourier_all
+
+    rng = np.random.default_rng(3)
+    c = rng.normal(size=21) / np.r_[1.0, np.repeat(np.arange(1, 11), 2)]
+    phi = np.linspace(-1.3, 4.7, 2001)
+    out = np.empty((3, phi.size))
+    fourier_all(c, phi, out)
+    m = np.arange(1, 11)[:, None]
+    w = 2 * np.pi * m
+    cs, sn = np.cos(w * phi), np.sin(w * phi)
+    a, b = c[1::2, None], c[2::2, None]
+    np.testing.assert_allclose(out[0], c[0] + (a * cs + b * sn).sum(0), atol=1e-12)
+    np.testing.assert_allclose(out[1], (w * (b * cs - a * sn)).sum(0), atol=1e-10)
+    np.testing.assert_allclose(out[2], -(w * w * (a * cs + b * sn)).sum(0), atol=1e-8)
+    h = 1e-5
+    hi, lo = np.empty_like(out), np.empty_like(out)
+    fourier_all(c, phi + h, hi)
+    fourier_all(c, phi - h, lo)
+    for d in (1, 2):
+        fd = (hi[d - 1] - lo[d - 1]) / (2 * h)
+        np.testing.assert_allclose(out[d], fd, atol=1e-6 * np.abs(fd).max())
+
+
 def test_fourier_helpers() -> None:
     phi = np.arange(64) / 64
     x = 0.3 + 0.5 * np.cos(2 * np.pi * phi) - 0.2 * np.sin(4 * np.pi * phi + 0.3)

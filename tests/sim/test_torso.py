@@ -30,3 +30,44 @@ def test_a_constant_rate_pitch_is_linear_in_time():
     tg = np.linspace(0.0, 1.0, 1001)
     angle = Rotation.from_quat(_interp_quat(t, quat, tg)).as_rotvec()[:, 1]
     assert np.abs(angle - 2.0 * tg).max() < 1e-12
+
+
+def test_from_motion_is_cubic_splines_slerp_and_the_local_frame():
+    """`TorsoTrajectory.from_motion` against scipy: a CubicSpline per quantity, Slerp, and the
+    free-flyer velocity (Rᵀv, Rᵀω) with its derivative (Rᵀa − Rᵀω × Rᵀv, Rᵀα) by matrices."""
+    from scipy.interpolate import CubicSpline
+
+    from srlvic.gait.recording import TorsoMotion
+    from srlvic.sim.torso import TorsoTrajectory
+
+    rng = np.random.default_rng(4)
+    t = np.arange(0.0, 2.0 + 1e-9, 0.01)
+    k = np.arange(1, 4)[:, None]
+
+    def smooth() -> np.ndarray:
+        return np.column_stack(
+            [
+                (rng.normal(size=(3, 1)) * np.sin(k * t + rng.uniform(0, 6, (3, 1)))).sum(0)
+                for _ in range(3)
+            ]
+        )
+
+    quat = Rotation.from_rotvec(0.3 * smooth()).as_quat()
+    m = TorsoMotion(p=smooth(), quat=quat, v=smooth(), omega=smooth(), a=smooth(), alpha=smooth())
+    dt = 0.0013
+    traj = TorsoTrajectory.from_motion(t, m, dt)
+    tg = dt * np.arange(traj.q_b.shape[0])
+    assert tg[-1] <= t[-1] < tg[-1] + dt
+
+    def at(x: np.ndarray) -> np.ndarray:
+        return CubicSpline(t, x, axis=0)(tg)
+
+    r = Slerp(t, Rotation.from_quat(quat))(tg)
+    rt = np.transpose(r.as_matrix(), (0, 2, 1))
+    v, w = np.einsum("nij,nj->ni", rt, at(m.v)), np.einsum("nij,nj->ni", rt, at(m.omega))
+    a = np.einsum("nij,nj->ni", rt, at(m.a)) - np.cross(w, v)
+    al = np.einsum("nij,nj->ni", rt, at(m.alpha))
+    np.testing.assert_allclose(traj.q_b[:, :3], at(m.p), atol=1e-12)
+    np.testing.assert_allclose(traj.q_b[:, 3:], r.as_quat(), atol=1e-12)
+    np.testing.assert_allclose(traj.v_b, np.hstack([v, w]), atol=1e-11)
+    np.testing.assert_allclose(traj.a_b, np.hstack([a, al]), atol=1e-11)

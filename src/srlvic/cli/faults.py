@@ -118,7 +118,10 @@ def register(app: typer.Typer) -> None:
         extra = {
             "simulation": sim,
             "runtime": {
-                "supervisor": {"rearm_after": rearm if rearm > 0 else None, "rearm_ramp": rearm_ramp}
+                "supervisor": {
+                    "rearm_after": rearm if rearm > 0 else None,
+                    "rearm_ramp": rearm_ramp,
+                }
             },
         }
         overrides = merge_dicts(overrides, extra)

@@ -10,6 +10,9 @@ that vector, ``(Rᵀ a − (Rᵀ ω) × (Rᵀ v), Rᵀ α)``. The conversions be
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 import numpy.typing as npt
 from scipy.spatial.transform import Rotation
@@ -37,13 +40,49 @@ def world_to_local(
     Returns:
         ``(v_b, a_b)``: local spatial velocity ``[v_lin, ω]`` and its time derivative, (N, 6).
     """
-    rot = rotation_matrices(quat)
-    rt = np.transpose(rot, (0, 2, 1))
-    v_loc = np.einsum("nij,nj->ni", rt, np.atleast_2d(v))
-    w_loc = np.einsum("nij,nj->ni", rt, np.atleast_2d(omega))
-    a_loc = np.einsum("nij,nj->ni", rt, np.atleast_2d(a)) - np.cross(w_loc, v_loc)
-    al_loc = np.einsum("nij,nj->ni", rt, np.atleast_2d(alpha))
-    return np.hstack([v_loc, w_loc]), np.hstack([a_loc, al_loc])
+    q_, v_, w_, a_, al_ = (
+        np.ascontiguousarray(np.atleast_2d(x), dtype=float) for x in (quat, v, omega, a, alpha)
+    )
+    n = q_.shape[0]
+    v_b, a_b = np.empty((n, 6)), np.empty((n, 6))
+    _world_to_local(q_, v_, w_, a_, al_, v_b, a_b)
+    return v_b, a_b
+
+
+@numba.njit(cache=True)  # type: ignore[misc]
+def _rotate_back(
+    x: float, y: float, z: float, w: float, r: Array, k: int, out: Array, j: int
+) -> None:
+    """``out[k, j:j+3] = Rᵀ r[k]`` for the unit quaternion ``(x, y, z, w)``: the rotation by
+    its conjugate, ``r + 2w (u × r) + 2 u × (u × r)`` with ``u = −(x, y, z)``."""
+    ux, uy, uz = -x, -y, -z
+    rx, ry, rz = r[k, 0], r[k, 1], r[k, 2]
+    cx = uy * rz - uz * ry
+    cy = uz * rx - ux * rz
+    cz = ux * ry - uy * rx
+    out[k, j] = rx + 2.0 * (w * cx + uy * cz - uz * cy)
+    out[k, j + 1] = ry + 2.0 * (w * cy + uz * cx - ux * cz)
+    out[k, j + 2] = rz + 2.0 * (w * cz + ux * cy - uy * cx)
+
+
+@numba.njit(cache=True)  # type: ignore[misc]
+def _world_to_local(
+    quat: Array, v: Array, omega: Array, a: Array, alpha: Array, v_b: Array, a_b: Array
+) -> None:
+    """The loop of :func:`world_to_local` (quaternions normalised, as ``Rotation`` does)."""
+    for k in range(quat.shape[0]):
+        x, y, z, w = quat[k, 0], quat[k, 1], quat[k, 2], quat[k, 3]
+        s = 1.0 / math.sqrt(x * x + y * y + z * z + w * w)
+        x, y, z, w = x * s, y * s, z * s, w * s
+        _rotate_back(x, y, z, w, v, k, v_b, 0)
+        _rotate_back(x, y, z, w, omega, k, v_b, 3)
+        _rotate_back(x, y, z, w, a, k, a_b, 0)
+        _rotate_back(x, y, z, w, alpha, k, a_b, 3)
+        vx, vy, vz = v_b[k, 0], v_b[k, 1], v_b[k, 2]
+        wx, wy, wz = v_b[k, 3], v_b[k, 4], v_b[k, 5]
+        a_b[k, 0] -= wy * vz - wz * vy
+        a_b[k, 1] -= wz * vx - wx * vz
+        a_b[k, 2] -= wx * vy - wy * vx
 
 
 def local_to_world(quat: Array, v_b: Array, a_b: Array) -> tuple[Array, Array, Array, Array]:

@@ -8,9 +8,11 @@ index without conversion in its loop.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import numpy.typing as npt
 from scipy.interpolate import CubicSpline
@@ -67,15 +69,16 @@ class TorsoTrajectory:
         t = np.asarray(t, dtype=float)
         n = int(np.floor((t[-1] - t[0]) / dt + 1e-9)) + 1
         tg = t[0] + dt * np.arange(n)
-
-        def interp(x: Array) -> Array:
-            return np.asarray(CubicSpline(t, x, axis=0)(tg), dtype=float)
-
-        quat = _interp_quat(t, motion.quat, tg)
-        v_b, a_b = world_to_local(
-            quat, interp(motion.v), interp(motion.omega), interp(motion.a), interp(motion.alpha)
-        )
-        return cls(dt=dt, q_b=free_flyer_q(interp(motion.p), quat), v_b=v_b, a_b=a_b)
+        seg = _segments(t, tg)
+        quat = _interp_quat(t, motion.quat, tg, seg)
+        # one spline through the 15 columns (p, v, ω, a, α), evaluated on the segments found once
+        cols = (motion.p, motion.v, motion.omega, motion.a, motion.alpha)
+        spline = CubicSpline(t, np.hstack([np.asarray(c, dtype=float) for c in cols]), axis=0)
+        y = np.empty((n, 15))
+        _cubic_eval(np.ascontiguousarray(spline.c), seg, tg - t[seg], y)
+        p, v, omega, a, alpha = (y[:, 3 * k : 3 * k + 3] for k in range(5))
+        v_b, a_b = world_to_local(quat, v, omega, a, alpha)
+        return cls(dt=dt, q_b=free_flyer_q(p, quat), v_b=v_b, a_b=a_b)
 
     @classmethod
     def from_functions(
@@ -120,29 +123,67 @@ class TorsoTrajectory:
         return cls.from_functions(duration, dt, pos)
 
 
-def _interp_quat(t: Array, quat: Array, tg: Array) -> Array:
+def _segments(t: Array, tg: Array) -> npt.NDArray[np.int64]:
+    """Index of the sample interval ``[t[i], t[i+1]]`` holding each of ``tg`` (held to the
+    first and last interval)."""
+    i = np.searchsorted(t, np.clip(tg, t[0], t[-1]), side="right") - 1
+    return np.asarray(np.clip(i, 0, t.shape[0] - 2), dtype=np.int64)
+
+
+@numba.njit(cache=True)  # type: ignore[misc]
+def _cubic_eval(c: Array, seg: npt.NDArray[np.int64], dx: Array, out: Array) -> None:
+    """``out[k] = Σ_m c[m, seg[k]] dx[k]^(3−m)``: a piecewise cubic (``CubicSpline.c``, 4 × n−1
+    × columns) at offsets ``dx`` [s] into the intervals ``seg``, by Horner's rule."""
+    for k in range(seg.shape[0]):
+        i = seg[k]
+        h = dx[k]
+        for j in range(out.shape[1]):
+            out[k, j] = ((c[0, i, j] * h + c[1, i, j]) * h + c[2, i, j]) * h + c[3, i, j]
+
+
+def _interp_quat(
+    t: Array, quat: Array, tg: Array, seg: npt.NDArray[np.int64] | None = None
+) -> Array:
     """Unit quaternions ``(x, y, z, w)`` at times ``tg`` [s] by spherical linear interpolation
     between the samples ``quat`` at times ``t`` (the shorter arc, constant rate; ``tg`` held
     to ``[t[0], t[-1]]``): the rotations of ``scipy.spatial.transform.Slerp``, with the sign of
-    the sample each segment starts from, in a few vectorised passes (Slerp builds a rotation
-    object per output sample: 3 s for the 1.2 million of a 120 s run at 10 kHz)."""
+    the sample each segment starts from, in one compiled loop (Slerp builds a rotation object
+    per output sample: 3 s for the 1.2 million of a 120 s run at 10 kHz)."""
     q = np.asarray(quat, dtype=float)
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    q = np.ascontiguousarray(q / np.linalg.norm(q, axis=1, keepdims=True))
     tg = np.clip(tg, t[0], t[-1])
-    i = np.clip(np.searchsorted(t, tg, side="right") - 1, 0, t.shape[0] - 2)
+    i = _segments(t, tg) if seg is None else seg
     u = (tg - t[i]) / (t[i + 1] - t[i])
-    q0, q1 = q[i], q[i + 1]
-    d = np.einsum("ij,ij->i", q0, q1)
-    q1 = np.where((d < 0.0)[:, None], -q1, q1)  # the shorter arc
-    theta = np.arccos(np.minimum(np.abs(d), 1.0))  # half the angle between the two rotations
-    s = np.sin(theta)
-    tiny = s < 1e-12
-    s_safe = np.where(tiny, 1.0, s)
-    w0 = np.where(tiny, 1.0 - u, np.sin((1.0 - u) * theta) / s_safe)
-    w1 = np.where(tiny, u, np.sin(u * theta) / s_safe)
-    out = w0[:, None] * q0 + w1[:, None] * q1
-    out /= np.linalg.norm(out, axis=1, keepdims=True)
-    return np.asarray(out, dtype=float)
+    out = np.empty((tg.shape[0], 4))
+    _slerp(q, i, u, out)
+    return out
+
+
+@numba.njit(cache=True)  # type: ignore[misc]
+def _slerp(q: Array, seg: npt.NDArray[np.int64], u: Array, out: Array) -> None:
+    """Row ``k`` of ``out``: the slerp from ``q[seg[k]]`` to ``q[seg[k] + 1]`` at fraction
+    ``u[k]`` (the shorter arc; linear where the two are within 1e-12 rad), normalised."""
+    for k in range(seg.shape[0]):
+        i = seg[k]
+        d = q[i, 0] * q[i + 1, 0] + q[i, 1] * q[i + 1, 1] + q[i, 2] * q[i + 1, 2]
+        d += q[i, 3] * q[i + 1, 3]
+        sign = -1.0 if d < 0.0 else 1.0
+        theta = math.acos(min(abs(d), 1.0))  # half the angle between the two rotations
+        s = math.sin(theta)
+        uk = u[k]
+        if s < 1e-12:
+            w0, w1 = 1.0 - uk, uk
+        else:
+            w0, w1 = math.sin((1.0 - uk) * theta) / s, math.sin(uk * theta) / s
+        w1 *= sign
+        n2 = 0.0
+        for j in range(4):
+            x = w0 * q[i, j] + w1 * q[i + 1, j]
+            out[k, j] = x
+            n2 += x * x
+        r = 1.0 / math.sqrt(n2)
+        for j in range(4):
+            out[k, j] *= r
 
 
 __all__ = ["TorsoTrajectory"]

@@ -209,3 +209,31 @@ def reference(
         s11 = a_diff * s11 + b_diff * dd
         s21 = a_diff * s21 + b_diff * s11
         acc[n, 0], acc[n, 1] = s20, s21
+
+
+@numba.njit(cache=True)  # type: ignore[misc]
+def fourier_all(coef: Array, phase: Array, out: Array) -> None:
+    """A Fourier series (``2k + 1`` coefficients) and its first two φ-derivatives [per cycle,
+    per cycle²] at every ``phase``, into the rows of ``out`` (3 × n): the loop of
+    :func:`srlvic.gait.reference.phase.fourier_eval` (angle-addition recurrence), all three in
+    one pass."""
+    k = (coef.shape[0] - 1) // 2
+    for i in range(phase.shape[0]):
+        ang = TWO_PI * phase[i]
+        c1 = math.cos(ang)
+        s1 = math.sin(ang)
+        ck, sk = 1.0, 0.0
+        x = coef[0]
+        d1 = 0.0
+        d2 = 0.0
+        for m in range(1, k + 1):
+            ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
+            a, b = coef[2 * m - 1], coef[2 * m]
+            w = TWO_PI * m
+            v = a * ck + b * sk
+            x += v
+            d1 += w * (b * ck - a * sk)
+            d2 -= w * w * v
+        out[0, i] = x
+        out[1, i] = d1
+        out[2, i] = d2

@@ -36,6 +36,7 @@ from scipy.interpolate import CubicSpline
 
 from srlvic.gait.io.wbds import stride_time_from_speed
 from srlvic.gait.recording import GaitRecording, LegAngles, Provenance, TorsoMotion
+from srlvic.gait.reference._kernels import fourier_all
 from srlvic.gait.reference.phase import fourier_eval
 from srlvic.gait.signal.filters import DEFAULT_CUTOFF_HZ, smooth
 from srlvic.gait.signal.kinematics import LegGeometry, hip_height, orientation_from_euler
@@ -168,12 +169,11 @@ def normative_gait(
         b, bd, bdd = np.zeros_like(tt), np.zeros_like(tt), np.zeros_like(tt)
 
     def signal(name: str, offsets: bool = True) -> tuple[Array, Array, Array]:
-        c = coefs[name]
-        m = c[0]
-        F = fourier_eval(c, phase) - m
-        F1 = fourier_eval(c, phase, 1)
-        F2 = fourier_eval(c, phase, 2)
-        q = m + a * F
+        c = np.ascontiguousarray(coefs[name], dtype=float)
+        series = np.empty((3, phase.shape[0]))
+        fourier_all(c, np.ascontiguousarray(phase, dtype=float), series)
+        F, F1, F2 = series[0] - c[0], series[1], series[2]
+        q = c[0] + a * F
         qd = ad * F + a * F1 * f
         qdd = add * F + 2 * ad * F1 * f + a * (F2 * f * f + F1 * fd)
         if offsets:
