@@ -39,7 +39,7 @@ def test_a_stop_request_fades_the_torque_gain_to_zero_then_ends():
 
     def tick(i: int, t: float, g: float) -> None:
         gains.append((t, g))
-        if i == 20:
+        if i >= 20 and loop.stop.count == 0:  # once, also when tick 20 itself was skipped
             loop.stop.request("test")
 
     stats = loop.prepare() or loop.run(tick, perf_counter() + 0.01, realtime=False)

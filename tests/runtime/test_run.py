@@ -108,7 +108,8 @@ def test_a_motor_that_stops_answering_trips_the_watchdog_and_zeroes_torque(prepa
     robot = EmulatedCanRobot(prepared.scenario, can, rt.sim, seed=0)
     dev = robot.device()
     session = _session(prepared_run, dev, 0.8)
-    session.on_tick = lambda s, i: robot.silence(can.hip.id) if i == 300 else None
+    # from the first tick at or after 300 (a stalled machine can skip tick 300 itself)
+    session.on_tick = lambda s, i: robot.silence(can.hip.id) if i >= 300 else None
     out = session.run()
     dt = session.dt
     trip = out.trips[0]
