@@ -59,11 +59,14 @@ def test_bad_input_exits_2_with_one_line(args, needle):
 
 
 def test_the_cli_re_arms_as_the_matrix_documents():
-    """`srlvic faults` defaults to the matrix's re-arm (reliability.REARM_AFTER, REARM_RAMP)."""
+    """`srlvic faults` defaults to the matrix's re-arm (reliability.REARM_AFTER, the supervisor's
+    zero-torque time) and the supervisor's own ramp."""
     import typer
 
+    from srlvic.control.supervisor import SupervisorParams
     from srlvic.experiment import reliability as rel
 
     cmd = typer.main.get_command(app).commands["faults"]  # type: ignore[attr-defined]
     defaults = {p.name: p.default for p in cmd.params}
-    assert defaults["rearm"] == rel.REARM_AFTER and defaults["rearm_ramp"] == rel.REARM_RAMP
+    assert defaults["rearm"] == rel.REARM_AFTER == SupervisorParams().zero_torque_time
+    assert defaults["rearm_ramp"] == SupervisorParams().rearm_ramp

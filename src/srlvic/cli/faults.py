@@ -75,7 +75,7 @@ def register(app: typer.Typer) -> None:
         rearm_ramp: Annotated[
             float,
             typer.Option(help="After a re-arm the command ramps up from zero over this long [s]."),
-        ] = 0.1,
+        ] = 0.2,
         jobs: Annotated[
             int, typer.Option(help="Worker processes (recordings run in parallel).")
         ] = 1,

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 from pydantic import TypeAdapter
 
+from srlvic.control.supervisor import SupervisorParams
 from srlvic.errors import ConfigError
 from srlvic.sim.faults import Fault, MotorSilent
 from srlvic.sim.runner import RunLog
@@ -55,15 +56,11 @@ DEFAULT_DURATION = 6.5
 """Run length of the matrix [s]: room for a one-stride ground step and the recovery check. A
 cell whose window closes too late for that check (a kerb on a slow walk) runs, with its clean
 twin, as long as :func:`needed_ticks` says."""
-REARM_AFTER = 0.05
-"""The supervisor re-arms after this long without a failed check in the matrix [s]: the
-supervisor's zero-torque time, 2.5 × the longest watchdog timeout (20 ms, the sensors), so every
-channel has answered afresh for 50 readings in a row (a robot keeps the latch instead)."""
-REARM_RAMP = 0.1
-"""After a re-arm in the matrix the command is scaled up from zero over this long [s]. With
-:data:`REARM_AFTER` the re-arm takes 0.15 s of the 1 s in which a cell must recover; with 0.2 s
-and 0.2 s it took 0.4 s, and the soft controllers missed the recovery bound on fast walks
-(docs/reliability.md gives both matrices)."""
+REARM_AFTER = SupervisorParams().zero_torque_time
+"""The supervisor re-arms after this long without a failed check in the matrix [s]: its own
+zero-torque time (50 ms, 2.5 × the longest watchdog timeout), so a safe stop ends as soon as its
+zero-torque phase is over and every check has passed for as long (a robot keeps the latch
+instead). The ramp after it is the supervisor's ``rearm_ramp`` (0.2 s)."""
 PLACED_AT_TOUCHDOWN: dict[str, float] = {"torso_jolt": 0.0, "phase_ST_before_touchdown": 0.1}
 """Rows of the default matrix that :func:`run_case` places on the clean run's first touchdown
 at or after their start, this long before it [s]: the stumble at touchdown, and the phase
@@ -531,7 +528,6 @@ __all__ = [
     "FORCE_BOUND",
     "PLACED_AT_TOUCHDOWN",
     "REARM_AFTER",
-    "REARM_RAMP",
     "RECOVERY_DELAY",
     "RECOVERY_TOLERANCE",
     "SAFE_TORQUE",

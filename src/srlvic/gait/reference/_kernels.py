@@ -214,9 +214,9 @@ def reference(
 @numba.njit(cache=True)  # type: ignore[misc]
 def fourier_all(coef: Array, phase: Array, out: Array) -> None:
     """A Fourier series (``2k + 1`` coefficients) and its first two φ-derivatives [per cycle,
-    per cycle²] at every ``phase``, into the rows of ``out`` (3 × n): the loop of
-    :func:`srlvic.gait.reference.phase.fourier_eval` (angle-addition recurrence), all three in
-    one pass."""
+    per cycle²] at every ``phase``, into the rows of ``out`` (3 × n), all three in one pass by
+    the angle-addition recurrence (what :func:`srlvic.gait.reference.phase.fourier_eval`
+    returns a row of)."""
     k = (coef.shape[0] - 1) // 2
     for i in range(phase.shape[0]):
         ang = TWO_PI * phase[i]

@@ -71,30 +71,18 @@ def fourier_eval(coef: Array, phase: Array, deriv: int = 0) -> Array:
     """Fourier series (or its ``deriv``-th derivative with respect to φ, per cycle) at ``phase``.
 
     The harmonics ``cos 2πmφ, sin 2πmφ`` come from the first by the angle-addition recurrence
-    (one cosine and one sine per sample, not one per harmonic; the same values to ~1e-15·m)."""
+    (one cosine and one sine per sample, not one per harmonic; the same values to ~1e-15·m), in
+    :func:`srlvic.gait.reference._kernels.fourier_all`, which gives all three at once."""
     if deriv not in (0, 1, 2):
         raise ValueError("deriv must be 0, 1 or 2")
-    coef = np.asarray(coef, dtype=float)
+    from srlvic.gait.reference._kernels import fourier_all  # numba only once a series is used
+
+    coef = np.ascontiguousarray(coef, dtype=float)
     phase = np.asarray(phase, dtype=float)
-    k = (coef.shape[0] - 1) // 2
-    out = np.full(phase.shape, coef[0] if deriv == 0 else 0.0)
-    if k == 0:
-        return out
-    ang = TWO_PI * phase
-    c1, s1 = np.cos(ang), np.sin(ang)
-    c, s = c1.copy(), s1.copy()
-    for m in range(1, k + 1):
-        if m > 1:
-            c, s = c * c1 - s * s1, s * c1 + c * s1
-        w = TWO_PI * m
-        a, b = coef[2 * m - 1], coef[2 * m]
-        if deriv == 0:
-            out += a * c + b * s
-        elif deriv == 1:
-            out += w * (b * c - a * s)
-        else:
-            out -= w * w * (a * c + b * s)
-    return out
+    flat = np.ascontiguousarray(phase.ravel())
+    out = np.empty((3, flat.shape[0]))
+    fourier_all(coef, flat, out)
+    return out[deriv].reshape(phase.shape)
 
 
 @dataclass(frozen=True)
