@@ -403,6 +403,44 @@ def run_controllers(
     return res
 
 
+def arrow_table(columns: dict[str, np.ndarray]) -> Any:
+    """A pyarrow table of 1-D numeric or boolean NumPy ``columns``, built on their buffers
+    (``pa.array`` would import pandas for its type checks: 0.6 s)."""
+    import pyarrow as pa
+
+    arrays = []
+    for name, values in columns.items():
+        v = np.ascontiguousarray(values)
+        if v.ndim != 1 or v.dtype.kind not in "biuf":
+            raise ValueError(f"column {name!r}: expected 1-D numbers or booleans, got {v.dtype}")
+        if v.dtype == np.bool_:  # Arrow packs booleans to bits, least significant first
+            data = pa.py_buffer(np.packbits(v, bitorder="little"))
+            arrays.append(pa.Array.from_buffers(pa.bool_(), v.shape[0], [None, data]))
+        else:
+            arrays.append(
+                pa.Array.from_buffers(pa.from_numpy_dtype(v.dtype), v.shape[0], [None, pa.py_buffer(v)])
+            )
+    return pa.Table.from_arrays(arrays, names=list(columns))
+
+
+def numpy_column(table: Any, name: str, path: Path) -> np.ndarray:
+    """Column ``name`` (numbers or booleans, no nulls) of the Arrow ``table`` read from ``path``
+    as a NumPy array, from its buffers (``to_numpy`` would import pandas: 0.6 s)."""
+    import pyarrow as pa
+
+    column = table.column(name)
+    a = column.combine_chunks() if column.num_chunks != 1 else column.chunk(0)
+    if a.null_count:
+        raise ValueError(f"{path}: column {name!r} has missing values")
+    if pa.types.is_boolean(a.type):
+        bits = np.unpackbits(np.frombuffer(a.buffers()[1], dtype=np.uint8), bitorder="little")
+        return bits[a.offset : a.offset + len(a)].astype(bool)
+    if not (pa.types.is_integer(a.type) or pa.types.is_floating(a.type)):
+        raise ValueError(f"{path}: column {name!r} is {a.type}, expected numbers")
+    dtype = np.dtype(a.type.to_pandas_dtype())
+    return np.frombuffer(a.buffers()[1], dtype=dtype, count=len(a), offset=a.offset * dtype.itemsize)
+
+
 def write_results(results: Results, out: Path, force: bool = False, figures: bool = True) -> Path:
     """Write the results folder ``out``: ``summary.json``, ``config.toml``, one Parquet time series
     per run (``timeseries_<controller>.parquet``) and the figures (PNG and PDF).
@@ -410,7 +448,6 @@ def write_results(results: Results, out: Path, force: bool = False, figures: boo
     Raises:
         FileExistsError: ``out`` exists and is not empty, and ``force`` is false.
     """
-    import pyarrow as pa
     import pyarrow.parquet as pq
 
     out = Path(out)
@@ -422,8 +459,9 @@ def write_results(results: Results, out: Path, force: bool = False, figures: boo
         (tmp / "summary.json").write_text(json.dumps(results.summary_json(), indent=2) + "\n")
         (tmp / "config.toml").write_text(config_to_toml(results.config))
         for kind, log in results.logs.items():
-            table = pa.table(log.columns())
-            pq.write_table(table, tmp / f"timeseries_{kind}.parquet")
+            table = arrow_table(log.columns())
+            # no dictionary pages: they never pay on float signals (0.7 → 0.13 s a 120 s run)
+            pq.write_table(table, tmp / f"timeseries_{kind}.parquet", use_dictionary=False)
         if figures:
             write_figures(results, tmp)
         if out.exists():
@@ -448,7 +486,7 @@ def read_log(path: Path, controller: str | None = None) -> RunLog:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such time series")
-    table = pq.read_table(path)
+    table = pq.ParquetFile(path).read()  # (pq.read_table imports pandas: 0.6 s)
     names = set(table.column_names)
     data: dict[str, np.ndarray] = {}
     for name, (cols, dtype, _) in LOG_FIELDS.items():
@@ -456,7 +494,7 @@ def read_log(path: Path, controller: str | None = None) -> RunLog:
         missing = [w for w in wanted if w not in names]
         if missing:
             raise ValueError(f"{path}: column {missing[0]!r} missing (not a srlvic time series?)")
-        arrays = [table.column(w).to_numpy().astype(dtype) for w in wanted]
+        arrays = [numpy_column(table, w, path).astype(dtype) for w in wanted]
         data[name] = arrays[0] if cols == 1 else np.column_stack(arrays)
     t = data["t"]
     if t.shape[0] < 2:
