@@ -9,7 +9,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from srlvic.experiment.assemble import arrow_table, numpy_column
+from srlvic.experiment.assemble import arrow_table, numpy_column, read_log
 
 
 def _columns() -> dict[str, np.ndarray]:
@@ -50,7 +50,7 @@ def test_a_parquet_round_trip_is_exact(tmp_path: Path) -> None:
 
 
 def test_what_is_not_a_numeric_column_is_refused_by_name(tmp_path: Path) -> None:
-    with pytest.raises(ValueError, match="'m'.*1-D"):
+    with pytest.raises(ValueError, match=r"'m'.*1-D"):
         arrow_table({"m": np.zeros((3, 2))})
     path = tmp_path / "bad.parquet"
     table = pa.table({"gap": pa.array([1.0, None, 3.0]), "word": pa.array(["a", "b", "c"])})
@@ -58,3 +58,14 @@ def test_what_is_not_a_numeric_column_is_refused_by_name(tmp_path: Path) -> None
         numpy_column(table, "gap", path)
     with pytest.raises(ValueError, match=r"bad\.parquet: column 'word' is string"):
         numpy_column(table, "word", path)
+
+
+def test_a_cut_or_gappy_time_series_is_refused_naming_the_file(tmp_path: Path) -> None:
+    path = tmp_path / "timeseries_vic.parquet"
+    pq.write_table(arrow_table({"t": np.arange(10) * 1e-3}), path)
+    path.write_bytes(path.read_bytes()[:-20])  # cut inside the footer
+    with pytest.raises(ValueError, match=r"timeseries_vic\.parquet: not a readable Parquet file"):
+        read_log(path)
+    pq.write_table(pa.table({"t": pa.array([0.0, None])}), path)
+    with pytest.raises(ValueError, match=r"timeseries_vic\.parquet: column 't' has missing values"):
+        read_log(path)

@@ -418,7 +418,9 @@ def arrow_table(columns: dict[str, np.ndarray]) -> Any:
             arrays.append(pa.Array.from_buffers(pa.bool_(), v.shape[0], [None, data]))
         else:
             arrays.append(
-                pa.Array.from_buffers(pa.from_numpy_dtype(v.dtype), v.shape[0], [None, pa.py_buffer(v)])
+                pa.Array.from_buffers(
+                    pa.from_numpy_dtype(v.dtype), v.shape[0], [None, pa.py_buffer(v)]
+                )
             )
     return pa.Table.from_arrays(arrays, names=list(columns))
 
@@ -438,7 +440,9 @@ def numpy_column(table: Any, name: str, path: Path) -> np.ndarray:
     if not (pa.types.is_integer(a.type) or pa.types.is_floating(a.type)):
         raise ValueError(f"{path}: column {name!r} is {a.type}, expected numbers")
     dtype = np.dtype(a.type.to_pandas_dtype())
-    return np.frombuffer(a.buffers()[1], dtype=dtype, count=len(a), offset=a.offset * dtype.itemsize)
+    return np.frombuffer(
+        a.buffers()[1], dtype=dtype, count=len(a), offset=a.offset * dtype.itemsize
+    )
 
 
 def write_results(results: Results, out: Path, force: bool = False, figures: bool = True) -> Path:
@@ -479,14 +483,21 @@ def read_log(path: Path, controller: str | None = None) -> RunLog:
 
     Raises:
         FileNotFoundError: no such file.
-        ValueError: the file lacks a column of :data:`~srlvic.sim.runner.LOG_FIELDS`.
+        ValueError: the file is not a readable Parquet file, lacks a column of
+            :data:`~srlvic.sim.runner.LOG_FIELDS`, or one of them has missing values or no
+            numbers.
     """
     import pyarrow.parquet as pq
 
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such time series")
-    table = pq.ParquetFile(path).read()  # (pq.read_table imports pandas: 0.6 s)
+    import pyarrow as pa
+
+    try:
+        table = pq.ParquetFile(path).read()  # (pq.read_table imports pandas: 0.6 s)
+    except (pa.ArrowException, OSError) as e:
+        raise ValueError(f"{path}: not a readable Parquet file ({e})") from None
     names = set(table.column_names)
     data: dict[str, np.ndarray] = {}
     for name, (cols, dtype, _) in LOG_FIELDS.items():
