@@ -69,3 +69,6 @@ def test_a_cut_or_gappy_time_series_is_refused_naming_the_file(tmp_path: Path) -
     pq.write_table(pa.table({"t": pa.array([0.0, None])}), path)
     with pytest.raises(ValueError, match=r"timeseries_vic\.parquet: column 't' has missing values"):
         read_log(path)
+    pq.write_table(arrow_table({"t": np.zeros(0)}), path)
+    with pytest.raises(ValueError, match=r"timeseries_vic\.parquet: column .* missing"):
+        read_log(path)  # an empty file of one column: the first missing column is named

@@ -434,6 +434,8 @@ def numpy_column(table: Any, name: str, path: Path) -> np.ndarray:
     a = column.combine_chunks() if column.num_chunks != 1 else column.chunk(0)
     if a.null_count:
         raise ValueError(f"{path}: column {name!r} has missing values")
+    if len(a) == 0:  # (an empty column may have no data buffer)
+        return np.zeros(0, dtype=bool if pa.types.is_boolean(a.type) else float)
     if pa.types.is_boolean(a.type):
         bits = np.unpackbits(np.frombuffer(a.buffers()[1], dtype=np.uint8), bitorder="little")
         return bits[a.offset : a.offset + len(a)].astype(bool)
@@ -487,13 +489,12 @@ def read_log(path: Path, controller: str | None = None) -> RunLog:
             :data:`~srlvic.sim.runner.LOG_FIELDS`, or one of them has missing values or no
             numbers.
     """
+    import pyarrow as pa
     import pyarrow.parquet as pq
 
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such time series")
-    import pyarrow as pa
-
     try:
         table = pq.ParquetFile(path).read()  # (pq.read_table imports pandas: 0.6 s)
     except (pa.ArrowException, OSError) as e:
