@@ -126,7 +126,7 @@ def test_a_motor_that_stops_answering_trips_the_watchdog_and_zeroes_torque(prepa
     # zero torque to both motors from the tripping tick on (the zero-torque phase)
     stop = (t >= trip.t) & (t < trip.t + rt.supervisor.zero_torque_time) & executed
     assert stop.any() and np.all(out.log["tau"][stop] == 0.0)
-    assert np.all(out.log["safe_stop"][t >= trip.t])
+    assert np.all(out.log["safe_stop"][(t >= trip.t) & executed])  # (skipped rows: empty)
     # the drives: the knee applies the zero command from the physics' next step (≤ 2 periods);
     # the silent hip stops at its firmware's 25 ms command timeout
     applied = out.log["tau_plant"]
@@ -163,11 +163,13 @@ def test_a_nan_sensor_reading_gives_zero_torque_within_one_tick(prepared_run):
     dev.foot = NanAfter(dev.foot, 0.4)
     out = _session(prepared_run, dev, 0.6).run()
     log = out.log
-    nan_rows = np.flatnonzero(np.isnan(log["f_meas"]))
-    first = nan_rows[0]
+    # (a stalled machine skips ticks to catch up; their rows hold NaN: only executed ones count)
+    executed = np.isfinite(log["late"])
+    first = np.flatnonzero(np.isnan(log["f_meas"]) & executed)[0]
+    before = np.flatnonzero(executed[:first])[-1]
     assert np.all(log["tau"][first] == 0.0)  # the tick that saw the NaN sent zero
     assert log["fault"][first] and np.all(log["tau_ctrl"][first] == 0.0)
-    assert np.any(log["tau"][first - 1] != 0.0)
+    assert np.any(log["tau"][before] != 0.0)
     assert out.trips[0].cause == "non_finite" and out.trips[0].channel == "f_foot"
     assert out.trips[0].t == pytest.approx(log["t"][first])
 

@@ -600,10 +600,16 @@ def _stack(runs: Sequence[Packed], name: str, rows: int | None = None) -> Array:
     return out
 
 
-def _concat(runs: Sequence[Packed], name: str) -> tuple[Any, npt.NDArray[np.int64], Any]:
+def _concat(
+    runs: Sequence[Packed], name: str, share: bool = False
+) -> tuple[Any, npt.NDArray[np.int64], Any]:
+    """The arrays ``name`` of ``runs`` one after the other, their offsets and lengths; with
+    ``share`` (arrays the kernel only reads) a single one is used as it is, not copied."""
     items = [getattr(r, name) for r in runs]
     n = np.array([x.shape[0] for x in items], dtype=np.int64)
     off = np.concatenate([[0], np.cumsum(n)]).astype(np.int64)
+    if share and len(items) == 1:
+        return np.ascontiguousarray(items[0]), off, n
     return np.ascontiguousarray(np.concatenate(items)), off, n
 
 
@@ -627,8 +633,8 @@ def _flatten(runs: Sequence[Packed]) -> dict[str, Any]:
             seen[id(r.tq)] = len(parts)
             parts.append(r)
         index.append(seen[id(r.tq)])
-    for name in ("tq", "tv", "ta"):
-        a[name], off, n = _concat(parts, name)
+    for name in ("tq", "tv", "ta"):  # (a 120 s torso at 10 kHz: 182 MB, not copied)
+        a[name], off, n = _concat(parts, name, share=True)
     a["t_off"] = off[np.array(index)].astype(np.int64)
     a["t_n"] = n[np.array(index)].astype(np.int64)
     a["nbuf"], nb_off, a["nb_n"] = _concat(runs, "nbuf")
