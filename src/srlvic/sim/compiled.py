@@ -624,19 +624,25 @@ def _flatten(runs: Sequence[Packed]) -> dict[str, Any]:
         n = np.array([getattr(r, name).shape[0] for r in runs], dtype=np.int64)
         a[name] = _stack(runs, name, int(n.max()))
         a[name + "_n"] = n
-    # one copy of each distinct torso trajectory (runs of one scenario share theirs)
-    seen: dict[int, int] = {}
+    # one copy of each distinct torso trajectory: runs of one scenario read the same memory
+    # (each through its own view of the rows it needs), so they share the longest view
+    seen: dict[tuple[int, ...], int] = {}
     parts: list[Packed] = []
     index = []
     for r in runs:
-        if id(r.tq) not in seen:
-            seen[id(r.tq)] = len(parts)
+        key = tuple(
+            v for x in (r.tq, r.tv, r.ta) for v in (x.__array_interface__["data"][0], *x.strides)
+        )
+        if key not in seen:
+            seen[key] = len(parts)
             parts.append(r)
-        index.append(seen[id(r.tq)])
+        elif r.tq.shape[0] > parts[seen[key]].tq.shape[0]:
+            parts[seen[key]] = r
+        index.append(seen[key])
     for name in ("tq", "tv", "ta"):  # (a 120 s torso at 10 kHz: 182 MB, not copied)
-        a[name], off, n = _concat(parts, name, share=True)
+        a[name], off, _ = _concat(parts, name, share=True)
     a["t_off"] = off[np.array(index)].astype(np.int64)
-    a["t_n"] = n[np.array(index)].astype(np.int64)
+    a["t_n"] = np.array([r.tq.shape[0] for r in runs], dtype=np.int64)
     a["nbuf"], nb_off, a["nb_n"] = _concat(runs, "nbuf")
     a["nb_off"] = nb_off[:-1].copy()
     a["nmeta"], nm_off, a["nm_n"] = _concat(runs, "nmeta")
