@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -39,16 +40,39 @@ def _run(args: list[str]) -> dict:
     return json.loads(res.stdout)
 
 
-def _close(run: dict, ref: dict, log_path) -> None:
+ATTEMPTS = 3
+"""Runs of a real-time comparison before it gives up on a stalled machine."""
+
+
+def _stall(run: dict, log_path) -> tuple[float, list]:
+    """The run's overrun fraction and its trips (only watchdog trips: anything else is a fault)."""
     from srlvic.runtime.log import read_log
 
     _, info = read_log(log_path)
-    overrun = info["result"]["loop_details"]["overrun_fraction"]
     trips = run["safety"]["trips"]
-    assert all(t["cause"] == "watchdog" for t in trips), trips  # anything else is a fault
+    assert all(t["cause"] == "watchdog" for t in trips), trips
+    return info["result"]["loop_details"]["overrun_fraction"], trips
+
+
+def _timely_run(args: list[str], folder, name: str) -> tuple[dict, Path]:
+    """``srlvic run`` with ``args``, logging to ``folder/<name>-<attempt>.mcap``, again while
+    the machine stalls it (a shared VM's timing varies over minutes), at most
+    :data:`ATTEMPTS` times; the last run's document and log."""
+    for attempt in range(ATTEMPTS):
+        log = folder / f"{name}-{attempt}.mcap"
+        doc = _run([*args, "--log", str(log)])
+        overrun, trips = _stall(doc, log)
+        if overrun <= 0.02 and not trips:
+            break
+    return doc, log
+
+
+def _close(run: dict, ref: dict, log_path) -> None:
+    overrun, trips = _stall(run, log_path)
     if overrun > 0.02 or trips:
         pytest.skip(
-            f"the machine stalled the run ({overrun:.1%} of ticks overran, watchdog trips "
+            f"the machine stalled the run {ATTEMPTS} times (the last: {overrun:.1%} of ticks "
+            f"overran, watchdog trips "
             f"{[t['channel'] for t in trips]}): timing too poor to compare"
         )
     s = run["summary"]
@@ -61,8 +85,7 @@ def _close(run: dict, ref: dict, log_path) -> None:
 
 @pytest.mark.slow
 def test_sim_device_matches_simulate_and_replays(tmp_path, reference):
-    log = tmp_path / "sim.mcap"
-    doc = _run(["--device", "sim", "--log", str(log)])
+    doc, log = _timely_run(["--device", "sim"], tmp_path, "sim")
     assert set(doc) == {"loop", "summary", "safety", "log"}
     assert set(doc["loop"]) == {"rate_hz", "lateness_us", "overruns"}
     assert set(doc["loop"]["lateness_us"]) == {"p50", "p99", "max"}
@@ -81,8 +104,7 @@ def test_sim_device_matches_simulate_and_replays(tmp_path, reference):
 
 @pytest.mark.slow
 def test_emulated_can_motors_match_simulate(tmp_path, reference):
-    log = tmp_path / "c.mcap"
-    doc = _run(["--device", "can", "--bus", "virtual", "--emulate", "--log", str(log)])
+    doc, log = _timely_run(["--device", "can", "--bus", "virtual", "--emulate"], tmp_path, "c")
     _close(doc, reference, log)
 
 
