@@ -203,9 +203,12 @@ class PhaseCalibration:
 
 def portrait_table(hip_coef: Array) -> tuple[float, float, float, Array]:
     """``(centre, half_range, ψ0, table)`` of a hip mean cycle (see the module docstring)."""
+    from srlvic.gait.reference._kernels import fourier_all
+
     phi = np.arange(4000) / 4000
-    th = fourier_eval(hip_coef, phi)
-    dth = fourier_eval(hip_coef, phi, 1)  # per cycle
+    series = np.empty((3, phi.shape[0]))
+    fourier_all(np.ascontiguousarray(hip_coef, dtype=float), phi, series)  # one pass for both
+    th, dth = series[0], series[1]  # [rad], [rad per cycle]
     c = 0.5 * (th.max() + th.min())
     a = 0.5 * (th.max() - th.min())
     if a <= 1e-3:
