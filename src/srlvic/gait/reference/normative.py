@@ -28,6 +28,7 @@ import functools
 import importlib.resources
 import json
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -42,6 +43,8 @@ from srlvic.gait.signal.filters import DEFAULT_CUTOFF_HZ, smooth
 from srlvic.gait.signal.kinematics import LegGeometry, hip_height, orientation_from_euler
 
 Array = npt.NDArray[np.float64]
+Series = tuple[Array, Array, Array]
+"""A signal and its first two time derivatives."""
 
 SPEED_RANGE = (0.3, 2.0)
 """Accepted walking speeds [m/s]."""
@@ -91,6 +94,26 @@ def _crossings(t: Array, phase: Array, offset: float) -> Array:
     return np.interp(targets, phase, t)
 
 
+MARGIN_S = 1.0
+"""Signal generated before and after the recording, so that the vertical's filter has no edge
+effects [s]."""
+SMOOTH_RATE_HZ = 200.0
+"""Rate at or below which the derived vertical enters the common filter chain [Hz]."""
+
+
+@dataclass(frozen=True)
+class _Timing:
+    """Phase and per-stride modulation on the padded time grid: the phase ``φ`` [cycles], the
+    stride frequency ``f`` [Hz] and its rate, the amplitude factor ``a`` [-] and the offset ``b``
+    [rad], each with its first two time derivatives."""
+
+    phase: Array
+    f: Array
+    fd: Array
+    a: tuple[Array, Array, Array]
+    b: tuple[Array, Array, Array]
+
+
 def normative_gait(
     speed_m_s: float = DEFAULT_SPEED,
     duration: float = 10.0,
@@ -117,133 +140,26 @@ def normative_gait(
         stride_time: [s] (default: from speed and leg length).
         cutoff: cutoff [Hz] of the filter applied to the derived vertical motion.
     """
-    lo, hi = SPEED_RANGE
-    if not (lo <= speed_m_s <= hi):
-        raise ValueError(f"speed_m_s = {speed_m_s!r}: the normative gait covers {lo}–{hi} m/s")
-    if not (duration > 0 and math.isfinite(duration)):
-        raise ValueError(f"duration = {duration!r}: must be a positive time [s]")
-    if not (0.0 <= variability <= 0.2):
-        raise ValueError(f"variability = {variability!r}: must lie in 0 … 0.2")
-    if not (rate >= 20.0 and math.isfinite(rate)):
-        raise ValueError(f"rate = {rate!r}: must be at least 20 Hz")
-    if healthy_side not in ("left", "right"):
-        raise ValueError(f"healthy_side = {healthy_side!r}: must be 'left' or 'right'")
+    _check_arguments(speed_m_s, duration, variability, rate, healthy_side)
     coefs, step, leg0 = coefficients(speed_m_s)
     ll = leg_length or leg0
     period = stride_time or stride_time_from_speed(speed_m_s, ll)
-    dt = 1.0 / rate
-    margin = 1.0  # generated before and after, so the vertical's filter has no edge effects
-    n = int(np.rint(duration / dt)) + 1
-    t = np.asarray(dt * np.arange(n), dtype=float)
-    tt = np.concatenate(
-        [
-            t[0] - dt * np.arange(int(margin / dt), 0, -1),
-            t,
-            t[-1] + dt * np.arange(1, int(margin / dt) + 1),
-        ]
-    )
-    inner = slice(int(margin / dt), int(margin / dt) + n)
-    f0 = 1.0 / period
-    n_str = math.ceil((duration + 2 * margin) * f0 * 1.3) + 4
-    if variability > 0:
-        rng = np.random.default_rng(seed)
-        draws = rng.standard_normal((n_str, 3))
-        fk = f0 * (1.0 + variability * draws[:, 0])
-        ak = 1.0 + variability * draws[:, 1]
-        bk = math.radians(OFFSET_SD_DEG) * variability * draws[:, 2]
-        # knots at the strides' nominal midpoints
-        tk = tt[0] + (np.arange(n_str) + 0.5) / f0
-        f_s = CubicSpline(tk, fk)
-        a_s = CubicSpline(tk, ak)
-        b_s = CubicSpline(tk, bk)
-        phase = f_s.antiderivative()(tt) - f_s.antiderivative()(0.0)
-        f = f_s(tt)
-        fd = f_s(tt, 1)
-        a, ad, add = a_s(tt), a_s(tt, 1), a_s(tt, 2)
-        b, bd, bdd = b_s(tt), b_s(tt, 1), b_s(tt, 2)
-    else:
-        phase = tt * f0
-        f = np.full_like(tt, f0)
-        fd = np.zeros_like(tt)
-        a, ad, add = np.ones_like(tt), np.zeros_like(tt), np.zeros_like(tt)
-        b, bd, bdd = np.zeros_like(tt), np.zeros_like(tt), np.zeros_like(tt)
-
-    def signal(name: str, offsets: bool = True) -> tuple[Array, Array, Array]:
-        c = np.ascontiguousarray(coefs[name], dtype=float)
-        series = np.empty((3, phase.shape[0]))
-        fourier_all(c, np.ascontiguousarray(phase, dtype=float), series)
-        F, F1, F2 = series[0] - c[0], series[1], series[2]
-        q = c[0] + a * F
-        qd = ad * F + a * F1 * f
-        qdd = add * F + 2 * ad * F1 * f + a * (F2 * f * f + F1 * fd)
-        if offsets:
-            q, qd, qdd = q + b, qd + bd, qdd + bdd
-        return q, qd, qdd
-
+    t, tt, inner = _time_grid(duration, rate)
+    timing = _timing(tt, period, duration, variability, seed)
     legs = {
-        side: {j: signal(f"{side}_{j}") for j in ("hip", "knee", "ankle")}
+        side: {j: _signal(coefs[f"{side}_{j}"], timing) for j in ("hip", "knee", "ankle")}
         for side in ("left", "right")
     }
-    tilt = signal("pelvis_tilt", offsets=False)
-    geom = LegGeometry.from_leg_length(ll)
-    z_raw = hip_height(
-        geom,
-        (legs["left"]["hip"][0], legs["left"]["knee"][0], legs["left"]["ankle"][0]),
-        (legs["right"]["hip"][0], legs["right"]["knee"][0], legs["right"]["ankle"][0]),
-        tilt[0],
-    )
-    # the derived vertical through the common chain (at ≤ 200 Hz, then evaluated at the output)
-    sub = max(1, int(np.rint(rate / 200.0)))
-    zq, zd, zdd = smooth(tt[::sub], z_raw[::sub], t, cutoff=cutoff)
+    tilt = _signal(coefs["pelvis_tilt"], timing, offsets=False)
+    torso = _torso(legs, tilt, ll, t, tt, inner, rate, cutoff, speed_m_s, treadmill)
     other = "right" if healthy_side == "left" else "left"
-
-    def leg(side: str) -> LegAngles:
-        h, k = legs[side]["hip"], legs[side]["knee"]
-        return LegAngles(
-            hip=h[0][inner],
-            knee=k[0][inner],
-            hip_rate=h[1][inner],
-            knee_rate=k[1][inner],
-            hip_acc=h[2][inner],
-            knee_acc=k[2][inner],
-        )
-
-    zeros = np.zeros(n)
-    ang = np.column_stack([zeros, tilt[0][inner], zeros])
-    rate_ = np.column_stack([zeros, tilt[1][inner], zeros])
-    acc = np.column_stack([zeros, tilt[2][inner], zeros])
-    quat, omega, alpha = orientation_from_euler(ang, rate_, acc)
-    x = zeros.copy() if treadmill else speed_m_s * t
-    xd = zeros.copy() if treadmill else np.full(n, speed_m_s)
-    torso = TorsoMotion(
-        p=np.column_stack([x, zeros, zq]),
-        quat=quat,
-        v=np.column_stack([xd, zeros, zd]),
-        omega=omega,
-        a=np.column_stack([zeros, zeros, zdd]),
-        alpha=alpha,
-        method=(
-            "normative: "
-            + ("x fixed (treadmill)" if treadmill else f"x = {speed_m_s:.2f} m/s · t")
-            + f", z = hip height from both legs with ankles (Winter ratios, leg {ll:.2f} m), pitch = mean pelvis tilt"
-        ),
-    )
-    ph = np.asarray(phase[inner], dtype=float)
+    ph = np.asarray(timing.phase[inner], dtype=float)
     hs = {"left": _crossings(t, ph, 0.0), "right": _crossings(t, ph, step)}
     d = model_data()
-    notes = [
-        f"normative gait at {speed_m_s:.3f} m/s ({speed_m_s * 3.6:.2f} km/h), stride time {period:.3f} s, "
-        f"step phase {step:.3f}, variability {variability:g} (seed {seed})"
-    ]
-    speeds = d["speed_m_s"]
-    if not (speeds[0] <= speed_m_s <= speeds[-1]):
-        notes.append(
-            f"speed outside the fitted {speeds[0]:.2f}–{speeds[-1]:.2f} m/s: nearest level's cycles used"
-        )
     return GaitRecording(
         t=t,
-        healthy=leg(healthy_side),
-        srl_side=leg(other),
+        healthy=_leg_angles(legs[healthy_side], inner),
+        srl_side=_leg_angles(legs[other], inner),
         torso=torso,
         speed_m_s=float(speed_m_s),
         treadmill=bool(treadmill),
@@ -258,8 +174,163 @@ def normative_gait(
         srl_side_heel_strikes=hs[other],
         leg_length=float(ll),
         events_source="generator (phase crossings)",
-        notes=tuple(notes),
+        notes=_notes(speed_m_s, period, step, variability, seed),
     )
+
+
+def _check_arguments(
+    speed_m_s: float, duration: float, variability: float, rate: float, healthy_side: str
+) -> None:
+    """Refuse arguments outside what :func:`normative_gait` covers (``ValueError``)."""
+    lo, hi = SPEED_RANGE
+    if not (lo <= speed_m_s <= hi):
+        raise ValueError(f"speed_m_s = {speed_m_s!r}: the normative gait covers {lo}–{hi} m/s")
+    if not (duration > 0 and math.isfinite(duration)):
+        raise ValueError(f"duration = {duration!r}: must be a positive time [s]")
+    if not (0.0 <= variability <= 0.2):
+        raise ValueError(f"variability = {variability!r}: must lie in 0 … 0.2")
+    if not (rate >= 20.0 and math.isfinite(rate)):
+        raise ValueError(f"rate = {rate!r}: must be at least 20 Hz")
+    if healthy_side not in ("left", "right"):
+        raise ValueError(f"healthy_side = {healthy_side!r}: must be 'left' or 'right'")
+
+
+def _time_grid(duration: float, rate: float) -> tuple[Array, Array, slice]:
+    """The recording's times ``t`` [s], the grid ``tt`` [s] padded by :data:`MARGIN_S` on both
+    sides, and the slice of ``tt`` that is ``t``."""
+    dt = 1.0 / rate
+    n = int(np.rint(duration / dt)) + 1
+    t = np.asarray(dt * np.arange(n), dtype=float)
+    pad = int(MARGIN_S / dt)
+    tt = np.concatenate([t[0] - dt * np.arange(pad, 0, -1), t, t[-1] + dt * np.arange(1, pad + 1)])
+    return t, tt, slice(pad, pad + n)
+
+
+def _timing(tt: Array, period: float, duration: float, variability: float, seed: int) -> _Timing:
+    """Phase and modulation on ``tt`` [s] for strides of ``period`` [s]: constant without
+    variability; else per-stride normal draws joined by cubic splines through the strides'
+    nominal midpoints (the module docstring)."""
+    f0 = 1.0 / period
+    if variability <= 0:
+        zeros = np.zeros_like(tt)
+        return _Timing(
+            phase=tt * f0,
+            f=np.full_like(tt, f0),
+            fd=zeros,
+            a=(np.ones_like(tt), np.zeros_like(tt), np.zeros_like(tt)),
+            b=(np.zeros_like(tt), np.zeros_like(tt), np.zeros_like(tt)),
+        )
+    n_str = math.ceil((duration + 2 * MARGIN_S) * f0 * 1.3) + 4
+    draws = np.random.default_rng(seed).standard_normal((n_str, 3))
+    fk = f0 * (1.0 + variability * draws[:, 0])
+    ak = 1.0 + variability * draws[:, 1]
+    bk = math.radians(OFFSET_SD_DEG) * variability * draws[:, 2]
+    tk = tt[0] + (np.arange(n_str) + 0.5) / f0  # knots at the strides' nominal midpoints
+    f_s, a_s, b_s = CubicSpline(tk, fk), CubicSpline(tk, ak), CubicSpline(tk, bk)
+    return _Timing(
+        phase=f_s.antiderivative()(tt) - f_s.antiderivative()(0.0),
+        f=f_s(tt),
+        fd=f_s(tt, 1),
+        a=(a_s(tt), a_s(tt, 1), a_s(tt, 2)),
+        b=(b_s(tt), b_s(tt, 1), b_s(tt, 2)),
+    )
+
+
+def _signal(coefs: Array, timing: _Timing, offsets: bool = True) -> Series:
+    """A signal [rad] and its first two time derivatives from its Fourier coefficients, the
+    amplitude modulated about the mean and (``offsets``) shifted per stride; chain rule through
+    the phase."""
+    c = np.ascontiguousarray(coefs, dtype=float)
+    phase = timing.phase
+    series = np.empty((3, phase.shape[0]))
+    fourier_all(c, np.ascontiguousarray(phase, dtype=float), series)
+    F, F1, F2 = series[0] - c[0], series[1], series[2]
+    f, fd = timing.f, timing.fd
+    a, ad, add = timing.a
+    q = c[0] + a * F
+    qd = ad * F + a * F1 * f
+    qdd = add * F + 2 * ad * F1 * f + a * (F2 * f * f + F1 * fd)
+    if offsets:
+        b, bd, bdd = timing.b
+        q, qd, qdd = q + b, qd + bd, qdd + bdd
+    return q, qd, qdd
+
+
+def _torso(
+    legs: dict[str, dict[str, Series]],
+    tilt: Series,
+    leg_length: float,
+    t: Array,
+    tt: Array,
+    inner: slice,
+    rate: float,
+    cutoff: float,
+    speed_m_s: float,
+    treadmill: bool,
+) -> TorsoMotion:
+    """The torso: pitch = the mean pelvis tilt; vertical = the hip height from both legs with
+    ankles through the common filter chain (at ≤ :data:`SMOOTH_RATE_HZ`, then evaluated at
+    ``t``); forward fixed on a treadmill, ``x = v·t`` overground."""
+    geom = LegGeometry.from_leg_length(leg_length)
+    left, right = legs["left"], legs["right"]
+    z_raw = hip_height(
+        geom,
+        (left["hip"][0], left["knee"][0], left["ankle"][0]),
+        (right["hip"][0], right["knee"][0], right["ankle"][0]),
+        tilt[0],
+    )
+    sub = max(1, int(np.rint(rate / SMOOTH_RATE_HZ)))
+    zq, zd, zdd = smooth(tt[::sub], z_raw[::sub], t, cutoff=cutoff)
+    n = t.shape[0]
+    zeros = np.zeros(n)
+    ang = np.column_stack([zeros, tilt[0][inner], zeros])
+    rate_ = np.column_stack([zeros, tilt[1][inner], zeros])
+    acc = np.column_stack([zeros, tilt[2][inner], zeros])
+    quat, omega, alpha = orientation_from_euler(ang, rate_, acc)
+    x = zeros.copy() if treadmill else speed_m_s * t
+    xd = zeros.copy() if treadmill else np.full(n, speed_m_s)
+    forward = "x fixed (treadmill)" if treadmill else f"x = {speed_m_s:.2f} m/s · t"
+    return TorsoMotion(
+        p=np.column_stack([x, zeros, zq]),
+        quat=quat,
+        v=np.column_stack([xd, zeros, zd]),
+        omega=omega,
+        a=np.column_stack([zeros, zeros, zdd]),
+        alpha=alpha,
+        method=(
+            f"normative: {forward}, z = hip height from both legs with ankles (Winter ratios, "
+            f"leg {leg_length:.2f} m), pitch = mean pelvis tilt"
+        ),
+    )
+
+
+def _leg_angles(leg: dict[str, Series], inner: slice) -> LegAngles:
+    """One leg's hip and knee angles, rates and accelerations on the recording's times."""
+    h, k = leg["hip"], leg["knee"]
+    return LegAngles(
+        hip=h[0][inner],
+        knee=k[0][inner],
+        hip_rate=h[1][inner],
+        knee_rate=k[1][inner],
+        hip_acc=h[2][inner],
+        knee_acc=k[2][inner],
+    )
+
+
+def _notes(
+    speed_m_s: float, period: float, step: float, variability: float, seed: int
+) -> tuple[str, ...]:
+    """What the recording is, and whether the speed lies outside the fitted levels."""
+    notes = [
+        f"normative gait at {speed_m_s:.3f} m/s ({speed_m_s * 3.6:.2f} km/h), stride time {period:.3f} s, "
+        f"step phase {step:.3f}, variability {variability:g} (seed {seed})"
+    ]
+    speeds = model_data()["speed_m_s"]
+    if not (speeds[0] <= speed_m_s <= speeds[-1]):
+        notes.append(
+            f"speed outside the fitted {speeds[0]:.2f}–{speeds[-1]:.2f} m/s: nearest level's cycles used"
+        )
+    return tuple(notes)
 
 
 __all__ = [
