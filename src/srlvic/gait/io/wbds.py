@@ -240,7 +240,6 @@ def load_wbds(
     path = Path(path)
     opts = options if options is not None else LoadOptions()
     refuse_time_options(path, opts, "a WBDS cycle (0–100 %)", stride_time=False)
-    speed, leg_length, stride_time = opts.speed, opts.leg_length, opts.stride_time
     if "knt" in path.name.lower():
         raise GaitFileError(
             path,
@@ -251,41 +250,19 @@ def load_wbds(
         subject, trial = parse_name(path)
     except GaitFileError:
         subject, trial = path.stem, ""
-    need = [f"{s}{j}AngleZ" for s in "LR" for j in ("Hip", "Knee")]
-    require_columns(path, need, cols)
-    info: WBDSSubject | None = None
-    if subjects == "auto":
-        cand = path.with_name("subjects.csv")
-        subjects = cand if cand.exists() else None
-    if subjects is not None:
-        table = read_wbds_subjects(subjects)
-        info = table.get(subject)
-    v = speed
-    if v is None:
-        if info is None or trial not in info.speeds:
-            raise GaitFileError(
-                path,
-                f"walking speed unknown: pass speed= or put subjects.csv (with {subject} {trial}) beside the file",
-            )
-        v = info.speeds[trial]
-    ll = leg_length or (info.leg_length if info is not None else 0.9)
-    period = stride_time or stride_time_from_speed(v, ll, relation)
+    require_columns(path, [f"{s}{j}AngleZ" for s in "LR" for j in ("Hip", "Knee")], cols)
+    info = _subject_info(path, subjects, subject)
+    v = _speed(path, opts.speed, info, subject, trial)
+    ll = opts.leg_length or (info.leg_length if info is not None else 0.9)
+    period = opts.stride_time or stride_time_from_speed(v, ll, relation)
     s = step_phase(cols) if all(f"{a}PelvisAngle{x}" in cols for a in "LR" for x in "XYZ") else 0.5
     n = cols["Time"].shape[0] - 1
-    t = period * np.arange(n) / n
-    angles: dict[str, Array] = {}
-    for side, letter, shift in (("left", "L", 0.0), ("right", "R", s)):
-        for joint, name in (("hip", "Hip"), ("knee", "Knee"), ("ankle", "Ankle")):
-            col = f"{letter}{name}AngleZ"
-            if col not in cols:
-                continue
-            x = deg2rad(close_cycle(cols[col]))
-            check_angle_units(path, col, x, "degrees")
-            angles[f"{side}_{joint}"] = circular_shift(x, shift) if shift else x
+    angles = _cycle_angles(path, cols, s)
     pitch = deg2rad(close_cycle(cols["LPelvisAngleZ"])) if "LPelvisAngleZ" in cols else None
+    timing = "(given)" if opts.stride_time else f"from {v:.2f} m/s, leg {ll:.3f} m ({relation})"
     raw = RawWalk(
         path=path,
-        t=t,
+        t=period * np.arange(n) / n,
         angles=angles,
         provenance=Provenance(
             source=path.name,
@@ -301,12 +278,50 @@ def load_wbds(
         leg_length=ll,
         periodic=True,
         notes=[
-            f"averaged cycle replayed {n_strides}×, stride time {period:.3f} s "
-            + ("(given)" if stride_time else f"from {v:.2f} m/s, leg {ll:.3f} m ({relation})"),
+            f"averaged cycle replayed {n_strides}×, stride time {period:.3f} s {timing}",
             f"right leg shifted by the step phase {100 * s:.1f} % (from the pelvis angles)",
         ],
     )
     return build_recording(raw, opts, n_cycles=n_strides)
+
+
+def _subject_info(path: Path, subjects: str | Path | None, subject: str) -> WBDSSubject | None:
+    """The subject's row of ``subjects.csv`` (``"auto"``: the one beside ``path``, if any)."""
+    if subjects == "auto":
+        cand = path.with_name("subjects.csv")
+        subjects = cand if cand.exists() else None
+    if subjects is None:
+        return None
+    return read_wbds_subjects(subjects).get(subject)
+
+
+def _speed(
+    path: Path, given: float | None, info: WBDSSubject | None, subject: str, trial: str
+) -> float:
+    """The treadmill speed [m/s]: as given, else the trial's from ``subjects.csv``."""
+    if given is not None:
+        return given
+    if info is None or trial not in info.speeds:
+        raise GaitFileError(
+            path,
+            f"walking speed unknown: pass speed= or put subjects.csv (with {subject} {trial}) beside the file",
+        )
+    return info.speeds[trial]
+
+
+def _cycle_angles(path: Path, cols: dict[str, Array], step: float) -> dict[str, Array]:
+    """Hip, knee and ankle flexion of both sides [rad] over the closed cycle, the right side
+    shifted by the step phase ``step`` [cycles]; the angles' unit checked."""
+    angles: dict[str, Array] = {}
+    for side, letter, shift in (("left", "L", 0.0), ("right", "R", step)):
+        for joint, name in (("hip", "Hip"), ("knee", "Knee"), ("ankle", "Ankle")):
+            col = f"{letter}{name}AngleZ"
+            if col not in cols:
+                continue
+            x = deg2rad(close_cycle(cols[col]))
+            check_angle_units(path, col, x, "degrees")
+            angles[f"{side}_{joint}"] = circular_shift(x, shift) if shift else x
+    return angles
 
 
 @dataclass(frozen=True)
