@@ -166,38 +166,14 @@ class HardwareSetup:
             return (float(f(a[0])), float(f(a[1])))  # type: ignore[operator]
 
         def lag(x: ActuatorParams) -> tuple[float, float]:
-            """(β, γ) of the current loop (ideal: β = 1, γ = 0)."""
-            if x.current_bandwidth is None or not actuated:
-                return 1.0, 0.0
-            r = dt * 2.0 * math.pi * x.current_bandwidth  # dt / T_c
-            beta = -math.expm1(-r)
-            return beta, beta / r
+            return _current_lag(x, dt) if actuated else (1.0, 0.0)
 
         compliant = (
             (a[0].transmission_stiffness is not None, a[1].transmission_stiffness is not None)
             if actuated
             else (False, False)
         )
-        dofs: list[int] = []
-        human = (0.0,) * 6
-        strap = (0.0,) * 4
-        frame = (0.0, 0.0)
-        if hw.human is not None:
-            u = hw.human
-            dofs += [Y_ZH, Y_TH]
-            human = (
-                u.mass,
-                u.stiffness,
-                u.damping,
-                u.pitch_inertia,
-                u.pitch_stiffness,
-                u.pitch_damping,
-            )
-        if hw.strap is not None:
-            st = hw.strap
-            dofs += [Y_SX, Y_SZ, Y_ST]
-            strap = (st.stiffness, st.damping, st.pitch_stiffness, st.pitch_damping)
-            frame = (st.frame_mass, st.frame_inertia)
+        dofs, human, strap, frame = _body_coordinates(hw)
         return cls(
             dt=dt,
             nsub=plant.substeps,
@@ -240,11 +216,57 @@ class HardwareSetup:
                 )
                 for x in a
             ),
-            dofs=tuple(dofs),
-            human=human,  # type: ignore[arg-type]
-            strap=strap,  # type: ignore[arg-type]
+            dofs=dofs,
+            human=human,
+            strap=strap,
             frame=frame,
         )
+
+
+def _current_lag(x: ActuatorParams, dt: float) -> tuple[float, float]:
+    """(β, γ) of the current loop, a first-order lag of bandwidth ``x.current_bandwidth`` [Hz]
+    sampled at ``dt`` [s] (exact step response); without a bandwidth β = 1, γ = 0 (no lag)."""
+    if x.current_bandwidth is None:
+        return 1.0, 0.0
+    r = dt * 2.0 * math.pi * x.current_bandwidth  # dt / T_c
+    beta = -math.expm1(-r)
+    return beta, beta / r
+
+
+def _body_coordinates(
+    hw: HardwareParams,
+) -> tuple[
+    tuple[int, ...],
+    tuple[float, float, float, float, float, float],
+    tuple[float, float, float, float],
+    tuple[float, float],
+]:
+    """The moving body's coordinates (the user's vertical and pitch, then the strap's three) and
+    their constants: the human (mass [kg], stiffness [N/m], damping [N·s/m], pitch inertia
+    [kg·m²], pitch stiffness [N·m/rad], pitch damping [N·m·s/rad]), the strap (stiffness [N/m],
+    damping [N·s/m], pitch stiffness [N·m/rad], pitch damping [N·m·s/rad]) and the frame (mass
+    [kg], inertia [kg·m²]); zeros for a part that is absent."""
+    dofs: list[int] = []
+    human = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    strap = (0.0, 0.0, 0.0, 0.0)
+    frame = (0.0, 0.0)
+    if hw.human is not None:
+        u = hw.human
+        dofs += [Y_ZH, Y_TH]
+        human = (
+            u.mass,
+            u.stiffness,
+            u.damping,
+            u.pitch_inertia,
+            u.pitch_stiffness,
+            u.pitch_damping,
+        )
+    if hw.strap is not None:
+        st = hw.strap
+        dofs += [Y_SX, Y_SZ, Y_ST]
+        strap = (st.stiffness, st.damping, st.pitch_stiffness, st.pitch_damping)
+        frame = (st.frame_mass, st.frame_inertia)
+    return tuple(dofs), human, strap, frame
 
 
 def plant_model(srl_model: SRLModel, setup: HardwareSetup) -> SRLModel:
