@@ -34,7 +34,7 @@ import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -49,6 +49,10 @@ from srlvic.experiment.config import Config
 from srlvic.gait.shared import shared_gait_dir
 from srlvic.learn.features import SIGNALS
 from srlvic.parameters import Params
+
+if TYPE_CHECKING:
+    from srlvic.experiment.assemble import Prepared
+    from srlvic.sim.scenario import RunLog, Scenario
 
 DATASET_FORMAT = "srlvic-rsg-ipgn-dataset/1"
 SPLITS = ("train", "val", "test")
@@ -261,6 +265,8 @@ ProgressFn = Callable[[str], None]
 
 
 def _run_config(cfg: Config, spec: RecordingSpec, shared: Path, duration: float) -> Config:
+    """The configuration of a recording's runs: its gait (file or normative speed) and
+    ``duration`` [s]."""
     g: dict[str, Any] = dict(spec.gait)
     if spec.file is not None:
         g["file"] = str(shared / spec.file)
@@ -271,6 +277,156 @@ def _run_config(cfg: Config, spec: RecordingSpec, shared: Path, duration: float)
     gait = cfg.gait.replace(**g)
     sim = cfg.simulation.replace(duration=duration)
     return cfg.replace(gait=gait, simulation=sim)
+
+
+_COLUMNS = ("run", "t", *SIGNALS, "f_true", "contact", "label")
+"""The per-tick columns of the data set."""
+
+
+class _SensorLevels(NamedTuple):
+    """The foot-force sensor levels and simulation seed drawn for one run."""
+
+    force_noise: float
+    """White-noise SD [N]."""
+    force_offset: float
+    """Constant offset [N]."""
+    seed: int
+    """Seed of the simulation (sensor noise)."""
+
+
+def _is_missing(spec: RecordingSpec, shared: Path) -> bool:
+    """Whether the recording's file is not in the shared gait folder (never for normative gaits)."""
+    return spec.file is not None and not (shared / spec.file).is_file()
+
+
+def _draw_sensor_levels(rng: np.random.Generator, p: DatasetParams) -> _SensorLevels:
+    """Draw one run's force-noise SD [N], force offset [N] and seed (in this order)."""
+    noise = float(rng.uniform(*p.force_noise))
+    offset = float(rng.uniform(-p.force_offset, p.force_offset))
+    seed = int(rng.integers(0, 2**31 - 1))
+    return _SensorLevels(noise, offset, seed)
+
+
+def _setup_run(
+    prepared: Prepared, kind: str, levels: _SensorLevels, n: int, dt: float
+) -> tuple[Scenario, HybridController, SignalRecorder]:
+    """The scenario with the run's foot-force sensor levels, and the ``kind`` controller whose
+    rule-based phase source records the measured signals of ``n`` ticks of ``dt`` [s]."""
+    pcfg = prepared.config
+    sensors = pcfg.sensors.replace(force_noise=levels.force_noise, force_offset=levels.force_offset)
+    scenario = dataclasses.replace(prepared.scenario, sensors=sensors)
+    rec = SignalRecorder(RulePhaseSource(pcfg.controller.phase_rule), n, dt)
+    ctrl = HybridController(prepared.controller_model, pcfg.controller, kind, rec, dt)
+    return scenario, ctrl, rec
+
+
+def _fill_faults(sig: np.ndarray) -> np.ndarray:
+    """Carry the last reading forward over fault ticks (rows with no reading; zeros at the
+    start), in place; return ``sig``."""
+    ok = np.all(np.isfinite(sig), axis=1)
+    if not np.all(ok):
+        for i in np.flatnonzero(~ok):
+            sig[i] = sig[i - 1] if i > 0 else 0.0
+    return sig
+
+
+def _append_columns(
+    cols: dict[str, list[np.ndarray]],
+    run_id: int,
+    n: int,
+    log: RunLog,
+    sig: np.ndarray,
+    rule: PhaseRuleParams,
+    dt: float,
+) -> None:
+    """Append one run's ``n`` ticks to the columns: run id, time [s], measured signals, true
+    vertical force [N], contact and the labels of the true force."""
+    f_true = log["grf"][:, 2]
+    cols["run"].append(np.full(n, run_id, dtype=np.int32))
+    cols["t"].append(log["t"].astype(np.float64))
+    for j, k in enumerate(SIGNALS):
+        cols[k].append(sig[:, j].astype(np.float32))
+    cols["f_true"].append(f_true.astype(np.float32))
+    cols["contact"].append(log["contact"].astype(bool))
+    cols["label"].append(label_sequence(f_true, rule, dt))
+
+
+def _run_info(
+    runs: list[RunInfo],
+    spec: RecordingSpec,
+    kind: str,
+    p: DatasetParams,
+    prepared: Prepared,
+    levels: _SensorLevels,
+    n: int,
+) -> RunInfo:
+    """The table entry of a run of ``n`` ticks that follows ``runs`` (its id and first row)."""
+    return RunInfo(
+        run=len(runs),
+        recording=spec.name,
+        subject=spec.subject,
+        controller=kind,
+        split=split_of(spec.subject, p),
+        speed_m_s=float(prepared.recording.speed_m_s),
+        force_noise=levels.force_noise,
+        force_offset=levels.force_offset,
+        seed=levels.seed,
+        n=n,
+        start=sum(r.n for r in runs),
+        design=dict(prepared.scenario.meta.get("design", {})),
+    )
+
+
+def _check_ground_contact(labels: np.ndarray) -> None:
+    """Raise :class:`SrlvicError` if no tick is labelled CM or none ST."""
+    if not np.any(labels == Phase.CM) or not np.any(labels == Phase.ST):
+        raise SrlvicError(
+            "the SRL never touched the ground in the simulations with this design "
+            f"(labels: {np.bincount(labels, minlength=3).tolist()} SW/CM/ST ticks): nothing to "
+            "learn; check the [shaping] and [srl] settings"
+        )
+
+
+def _check_splits(runs: list[RunInfo], splits: tuple[str, ...], p: DatasetParams) -> None:
+    """Raise :class:`SrlvicError` if a split of ``splits`` has no run."""
+    for sp in splits:
+        if not any(r.split == sp for r in runs):
+            raise SrlvicError(
+                f"no {sp} data (test subject {p.test_subject!r}, validation subject "
+                f"{p.val_subject!r}; simulated: {sorted({r.subject for r in runs})})"
+            )
+
+
+def _dataset_meta(
+    cfg: Config, p: DatasetParams, dt: float, missing: list[str], shared: Path
+) -> dict[str, Any]:
+    """The data set's description: format, settings, label definition and signal units."""
+    return {
+        "format": DATASET_FORMAT,
+        "srlvic_version": __version__,
+        "dt": dt,
+        "params": p.to_dict(),
+        "phase_rule": cfg.controller.phase_rule.to_dict(),
+        "sensors": cfg.sensors.to_dict(),
+        "config": cfg.to_dict(),
+        "missing_recordings": missing,
+        "shared_gait": str(shared),
+        "label_definition": (
+            "RulePhaseSource(phase_rule).label on the true vertical GRF: SW no contact; CM from "
+            "touchdown until contact has lasted cm_min and the force reached stance_force, or "
+            "lasted cm_max; ST the rest of contact"
+        ),
+        "signals": {
+            "f_meas": "measured vertical foot force [N] (noise, offset)",
+            "e_hip": "q_d - q_s hip, encoder reading [rad]",
+            "ed_hip": "v_d - v_s hip, measured rate [rad/s]",
+            "e_knee": "q_d - q_s knee [rad]",
+            "ed_knee": "v_d - v_s knee [rad/s]",
+            "f_true": "true vertical ground force [N]",
+            "contact": "foot in contact (plant truth)",
+            "label": "0 SW, 1 CM, 2 ST (from f_true)",
+        },
+    }
 
 
 def generate_dataset(
@@ -297,109 +453,33 @@ def generate_dataset(
     specs = recordings if recordings is not None else default_recordings(p)
     rule = cfg.controller.phase_rule
     dt = cfg.plant.dt_control
-    cols: dict[str, list[np.ndarray]] = {
-        k: [] for k in ("run", "t", *SIGNALS, "f_true", "contact", "label")
-    }
+    cols: dict[str, list[np.ndarray]] = {k: [] for k in _COLUMNS}
     runs: list[RunInfo] = []
     missing: list[str] = []
-    start = 0
     rng = np.random.default_rng(p.seed)
     for spec in specs:
-        if spec.file is not None and not (shared / spec.file).is_file():
+        if _is_missing(spec, shared):
             missing.append(spec.name)
             continue
-        rcfg = _run_config(cfg, spec, shared, p.duration)
-        prepared = prepare(rcfg)
-        pcfg = prepared.config
-        sc = prepared.scenario
-        n = min(sc.n_ticks, round(p.duration / sc.dt))
+        prepared = prepare(_run_config(cfg, spec, shared, p.duration))
+        n = min(prepared.scenario.n_ticks, round(p.duration / prepared.scenario.dt))
         for kind in p.controllers:
-            noise = float(rng.uniform(*p.force_noise))
-            offset = float(rng.uniform(-p.force_offset, p.force_offset))
-            seed = int(rng.integers(0, 2**31 - 1))
-            sensors = pcfg.sensors.replace(force_noise=noise, force_offset=offset)
-            scenario = dataclasses.replace(sc, sensors=sensors)
-            rec = SignalRecorder(RulePhaseSource(pcfg.controller.phase_rule), n, dt)
-            ctrl = HybridController(prepared.controller_model, pcfg.controller, kind, rec, dt)
+            levels = _draw_sensor_levels(rng, p)
+            scenario, ctrl, rec = _setup_run(prepared, kind, levels, n, dt)
             if progress is not None:
                 progress(f"{spec.name} {kind}")
-            log = simulate(scenario, ctrl, seed=seed, n_ticks=n)
-            sig = rec.data
-            ok = np.all(np.isfinite(sig), axis=1)
-            if not np.all(ok):  # fault ticks (no reading): carry the last reading forward
-                for i in np.flatnonzero(~ok):
-                    sig[i] = sig[i - 1] if i > 0 else 0.0
-            f_true = log["grf"][:, 2]
-            run_id = len(runs)
-            sp = split_of(spec.subject, p)
-            cols["run"].append(np.full(n, run_id, dtype=np.int32))
-            cols["t"].append(log["t"].astype(np.float64))
-            for j, k in enumerate(SIGNALS):
-                cols[k].append(sig[:, j].astype(np.float32))
-            cols["f_true"].append(f_true.astype(np.float32))
-            cols["contact"].append(log["contact"].astype(bool))
-            cols["label"].append(label_sequence(f_true, rule, dt))
-            runs.append(
-                RunInfo(
-                    run=run_id,
-                    recording=spec.name,
-                    subject=spec.subject,
-                    controller=kind,
-                    split=sp,
-                    speed_m_s=float(prepared.recording.speed_m_s),
-                    force_noise=noise,
-                    force_offset=offset,
-                    seed=seed,
-                    n=n,
-                    start=start,
-                    design=dict(sc.meta.get("design", {})),
-                )
-            )
-            start += n
+            log = simulate(scenario, ctrl, seed=levels.seed, n_ticks=n)
+            sig = _fill_faults(rec.data)
+            _append_columns(cols, len(runs), n, log, sig, rule, dt)
+            runs.append(_run_info(runs, spec, kind, p, prepared, levels, n))
     if not runs:
         raise SrlvicError("no recording could be simulated (is the shared gait folder there?)")
     columns = {k: np.concatenate(v) for k, v in cols.items()}
-    labels = columns["label"]
-    if not np.any(labels == Phase.CM) or not np.any(labels == Phase.ST):
-        raise SrlvicError(
-            "the SRL never touched the ground in the simulations with this design "
-            f"(labels: {np.bincount(labels, minlength=3).tolist()} SW/CM/ST ticks): nothing to "
-            "learn; check the [shaping] and [srl] settings"
-        )
-    ds = Dataset(columns=columns, runs=runs, meta={}, dt=dt)
-    for sp in splits:
-        if not any(r.split == sp for r in runs):
-            raise SrlvicError(
-                f"no {sp} data (test subject {p.test_subject!r}, validation subject "
-                f"{p.val_subject!r}; simulated: {sorted({r.subject for r in runs})})"
-            )
-    ds.meta = {
-        "format": DATASET_FORMAT,
-        "srlvic_version": __version__,
-        "dt": dt,
-        "params": p.to_dict(),
-        "phase_rule": rule.to_dict(),
-        "sensors": cfg.sensors.to_dict(),
-        "config": cfg.to_dict(),
-        "missing_recordings": missing,
-        "shared_gait": str(shared),
-        "label_definition": (
-            "RulePhaseSource(phase_rule).label on the true vertical GRF: SW no contact; CM from "
-            "touchdown until contact has lasted cm_min and the force reached stance_force, or "
-            "lasted cm_max; ST the rest of contact"
-        ),
-        "signals": {
-            "f_meas": "measured vertical foot force [N] (noise, offset)",
-            "e_hip": "q_d - q_s hip, encoder reading [rad]",
-            "ed_hip": "v_d - v_s hip, measured rate [rad/s]",
-            "e_knee": "q_d - q_s knee [rad]",
-            "ed_knee": "v_d - v_s knee [rad/s]",
-            "f_true": "true vertical ground force [N]",
-            "contact": "foot in contact (plant truth)",
-            "label": "0 SW, 1 CM, 2 ST (from f_true)",
-        },
-    }
-    return ds
+    _check_ground_contact(columns["label"])
+    _check_splits(runs, splits, p)
+    return Dataset(
+        columns=columns, runs=runs, meta=_dataset_meta(cfg, p, dt, missing, shared), dt=dt
+    )
 
 
 def write_dataset(ds: Dataset, path: str | Path) -> Path:

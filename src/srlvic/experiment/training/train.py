@@ -165,32 +165,81 @@ def train_model(
         torch.set_num_threads(n_threads)
 
 
-def _fit(
-    torch: Any,
-    prep: Prepared,
-    params: TrainParams,
-    phase_rule: PhaseRuleParams,
-    progress: Callable[[str], None] | None,
-    t0: float,
-) -> tuple[ModelFile, dict[str, Any]]:
-    nn = torch.nn
-    mean, scale = normalisation(prep.X["train"])
+def _input_tensors(
+    torch: Any, prep: Prepared, mean: Array, scale: Array
+) -> tuple[Any, Any, Any, Any]:
+    """Training inputs and labels, then validation inputs and labels, as tensors (inputs
+    normalised by ``mean`` and ``scale``, float32)."""
 
     def tensor(X: Array) -> Any:
         return torch.from_numpy(((X - mean) / scale).astype(np.float32))
 
     Xtr, ytr = tensor(prep.X["train"]), torch.from_numpy(prep.y["train"])
     Xva, yva = tensor(prep.X["val"]), torch.from_numpy(prep.y["val"])
-    w = class_weights(prep.y["train"])
+    return Xtr, ytr, Xva, yva
+
+
+def _build_net(nn: Any, n_features: int, params: TrainParams) -> Any:
+    """The MLP: the ``hidden`` layers with the activation, then 3 logits (initialised from
+    torch's global random generator, layer by layer)."""
     layers: list[Any] = []
-    width = prep.layout.n_features
+    width = n_features
     act = nn.ReLU if params.activation == "relu" else nn.Tanh
     for h in params.hidden:
         layers += [nn.Linear(width, h), act()]
         width = h
     layers.append(nn.Linear(width, 3))
-    net = nn.Sequential(*layers)
-    loss_fn = nn.CrossEntropyLoss(weight=torch.tensor(w, dtype=torch.float32))
+    return nn.Sequential(*layers)
+
+
+def _train_epoch(
+    torch: Any, net: Any, loss_fn: Any, opt: Any, Xtr: Any, ytr: Any, gen: Any, batch: int
+) -> float:
+    """One pass over the training set in a random order drawn from ``gen``; the summed loss
+    (each mini-batch's mean loss times its size)."""
+    net.train()
+    n = Xtr.shape[0]
+    perm = torch.randperm(n, generator=gen)
+    total = 0.0
+    for s in range(0, n, batch):
+        idx = perm[s : s + batch]
+        opt.zero_grad()
+        loss = loss_fn(net(Xtr[idx]), ytr[idx])
+        loss.backward()
+        opt.step()
+        total += float(loss.detach()) * idx.shape[0]
+    return total
+
+
+def _validate(torch: Any, net: Any, loss_fn: Any, Xva: Any, yva: Any) -> tuple[float, float]:
+    """Validation loss and accuracy."""
+    net.eval()
+    with torch.no_grad():
+        logits = net(Xva)
+        vloss = float(loss_fn(logits, yva))
+        vacc = float((logits.argmax(1) == yva).float().mean())
+    return vloss, vacc
+
+
+def _epoch_message(epoch: int, train_loss: float, vloss: float, vacc: float) -> str:
+    """The progress line of an epoch (1-based)."""
+    return (
+        f"epoch {epoch:3d}  train loss {train_loss:.4f}  val loss {vloss:.4f}  val acc {vacc:.4f}"
+    )
+
+
+def _train_early_stopping(
+    torch: Any,
+    net: Any,
+    loss_fn: Any,
+    data: tuple[Any, Any, Any, Any],
+    params: TrainParams,
+    progress: Callable[[str], None] | None,
+) -> tuple[list[dict[str, float]], tuple[float, int]]:
+    """Adam epochs until ``patience`` epochs bring no better validation loss; leave the best
+    epoch's weights in ``net``. Returns the per-epoch history and (best validation loss, its
+    1-based epoch)."""
+    Xtr, ytr, Xva, yva = data
     opt = torch.optim.Adam(net.parameters(), lr=params.lr, weight_decay=params.weight_decay)
     gen = torch.Generator().manual_seed(params.seed)
     n = Xtr.shape[0]
@@ -199,29 +248,13 @@ def _fit(
     history: list[dict[str, float]] = []
     bad = 0
     for epoch in range(params.max_epochs):
-        net.train()
-        perm = torch.randperm(n, generator=gen)
-        total = 0.0
-        for s in range(0, n, params.batch):
-            idx = perm[s : s + params.batch]
-            opt.zero_grad()
-            loss = loss_fn(net(Xtr[idx]), ytr[idx])
-            loss.backward()
-            opt.step()
-            total += float(loss.detach()) * idx.shape[0]
-        net.eval()
-        with torch.no_grad():
-            logits = net(Xva)
-            vloss = float(loss_fn(logits, yva))
-            vacc = float((logits.argmax(1) == yva).float().mean())
+        total = _train_epoch(torch, net, loss_fn, opt, Xtr, ytr, gen, params.batch)
+        vloss, vacc = _validate(torch, net, loss_fn, Xva, yva)
         history.append(
             {"epoch": epoch + 1, "train_loss": total / n, "val_loss": vloss, "val_accuracy": vacc}
         )
         if progress is not None:
-            progress(
-                f"epoch {epoch + 1:3d}  train loss {total / n:.4f}  val loss {vloss:.4f}  "
-                f"val acc {vacc:.4f}"
-            )
+            progress(_epoch_message(epoch + 1, total / n, vloss, vacc))
         if vloss < best[0] - 1e-6:
             best = (vloss, epoch + 1)
             best_state = {k: v.detach().clone() for k, v in net.state_dict().items()}
@@ -231,15 +264,31 @@ def _fit(
             if bad >= params.patience:
                 break
     net.load_state_dict(best_state)
-    linears = [m for m in net if isinstance(m, nn.Linear)]
-    weights = [
+    return history, best
+
+
+def _linear_weights(nn: Any, net: Any) -> list[tuple[Array, Array]]:
+    """Weight matrix and bias of each linear layer, as float64 NumPy copies."""
+    return [
         (
             m.weight.detach().numpy().astype(np.float64).copy(),
             m.bias.detach().numpy().astype(np.float64).copy(),
         )
-        for m in linears
+        for m in net
+        if isinstance(m, nn.Linear)
     ]
-    info = {
+
+
+def _train_info(
+    torch: Any,
+    prep: Prepared,
+    history: list[dict[str, float]],
+    best: tuple[float, int],
+    w: Array,
+    t0: float,
+) -> dict[str, Any]:
+    """The training history and summary; ``train_seconds`` counts from ``t0`` [s]."""
+    return {
         "epochs_run": len(history),
         "best_epoch": best[1],
         "best_val_loss": best[0],
@@ -249,7 +298,19 @@ def _fit(
         "train_seconds": time.perf_counter() - t0,
         "torch_version": str(torch.__version__),
     }
-    model = ModelFile(
+
+
+def _model_file(
+    prep: Prepared,
+    weights: list[tuple[Array, Array]],
+    mean: Array,
+    scale: Array,
+    params: TrainParams,
+    phase_rule: PhaseRuleParams,
+) -> ModelFile:
+    """The model: layout, weights, input normalisation, activation, minimum dwell and the
+    settings it was trained with."""
+    return ModelFile(
         layout=prep.layout,
         weights=weights,
         input_mean=mean,
@@ -258,7 +319,28 @@ def _fit(
         min_dwell=params.min_dwell,
         metadata={"phase_rule": phase_rule.to_dict(), "train_params": params.to_dict()},
     )
-    return model, info
+
+
+def _fit(
+    torch: Any,
+    prep: Prepared,
+    params: TrainParams,
+    phase_rule: PhaseRuleParams,
+    progress: Callable[[str], None] | None,
+    t0: float,
+) -> tuple[ModelFile, dict[str, Any]]:
+    """Train the MLP (``torch`` already seeded) and export the best epoch as a model; ``t0``:
+    start time of the training [s] (:func:`time.perf_counter`)."""
+    nn = torch.nn
+    mean, scale = normalisation(prep.X["train"])
+    data = _input_tensors(torch, prep, mean, scale)
+    w = class_weights(prep.y["train"])
+    net = _build_net(nn, prep.layout.n_features, params)
+    loss_fn = nn.CrossEntropyLoss(weight=torch.tensor(w, dtype=torch.float32))
+    history, best = _train_early_stopping(torch, net, loss_fn, data, params, progress)
+    weights = _linear_weights(nn, net)
+    info = _train_info(torch, prep, history, best, w, t0)
+    return _model_file(prep, weights, mean, scale, params, phase_rule), info
 
 
 __all__ = [
