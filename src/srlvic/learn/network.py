@@ -178,6 +178,29 @@ def load_model(path: str | Path) -> ModelFile:
 
 
 def _read(z: Any, path: Path) -> ModelFile:
+    """Check and read the entries of an open model file (the first problem found is raised)."""
+    _check_identity(z, path)
+    _check_normalisation_present(z, path)
+    layout = _read_layout(z, path)
+    mean, scale = _read_normalisation(z, path, layout.n_features)
+    _check_classes(z, path)
+    weights = _read_layers(z, path, layout.n_features)
+    activation = _read_activation(z, path)
+    min_dwell = _scalar(z, "min_dwell", path, int) if "min_dwell" in z.files else 0
+    meta = _read_metadata(z, path)
+    return ModelFile(
+        layout=layout,
+        weights=weights,
+        input_mean=mean,
+        input_scale=scale,
+        activation=activation,
+        min_dwell=max(0, min_dwell),
+        metadata=meta,
+    )
+
+
+def _check_identity(z: Any, path: Path) -> None:
+    """Refuse a file of another format, format version or feature layout identifier."""
     fmt = _scalar(z, "format", path, str)
     if fmt != MODEL_FORMAT:
         raise ModelFileError(f"{path}: format {fmt!r}, expected {MODEL_FORMAT!r}")
@@ -193,23 +216,37 @@ def _read(z: Any, path: Path) -> ModelFile:
             f"{path}: feature layout {schema!r}, this srlvic computes {FEATURE_SCHEMA!r} "
             "(retrain with `srlvic train`)"
         )
+
+
+def _check_normalisation_present(z: Any, path: Path) -> None:
+    """Refuse a file without ``input_mean`` or ``input_scale``."""
     for key in ("input_mean", "input_scale"):
         if key not in z.files:
             raise ModelFileError(
                 f"{path}: no input normalisation ('{key}' missing): refusing a model whose "
                 "inputs would be used unnormalised"
             )
-    if "lags" in z.files:
-        raw = np.asarray(z["lags"])
-        whole = raw.dtype.kind in "iu" or (
-            raw.dtype.kind == "f" and bool(np.all(np.isfinite(raw) & (raw == np.round(raw))))
+
+
+def _check_lags(z: Any, path: Path) -> None:
+    """Refuse ``lags`` that are not whole numbers of ticks (a missing entry is left to the layout)."""
+    if "lags" not in z.files:
+        return
+    raw = np.asarray(z["lags"])
+    whole = raw.dtype.kind in "iu" or (
+        raw.dtype.kind == "f" and bool(np.all(np.isfinite(raw) & (raw == np.round(raw))))
+    )
+    if not whole or raw.size == 0 or np.any(np.abs(raw) > 1e6):
+        shown = np.array2string(raw.ravel()[:6], separator=", ").replace("\n", "")
+        raise ModelFileError(
+            f"{path}: entry 'lags' should hold whole numbers of ticks (dtype {raw.dtype}, "
+            f"{raw.size} values starting {shown})"
         )
-        if not whole or raw.size == 0 or np.any(np.abs(raw) > 1e6):
-            shown = np.array2string(raw.ravel()[:6], separator=", ").replace("\n", "")
-            raise ModelFileError(
-                f"{path}: entry 'lags' should hold whole numbers of ticks (dtype {raw.dtype}, "
-                f"{raw.size} values starting {shown})"
-            )
+
+
+def _read_layout(z: Any, path: Path) -> FeatureLayout:
+    """The feature layout (lags, rate, time step), checked against the stored feature names."""
+    _check_lags(z, path)
     try:
         layout = FeatureLayout(
             lags=tuple(int(v) for v in np.asarray(z["lags"]).ravel()),
@@ -226,7 +263,11 @@ def _read(z: Any, path: Path) -> ModelFile:
             f"{path}: feature names do not match the layout {FEATURE_SCHEMA} with lags "
             f"{list(layout.lags)} ({len(names)} names, {layout.n_features} expected)"
         )
-    n_in = layout.n_features
+    return layout
+
+
+def _read_normalisation(z: Any, path: Path, n_in: int) -> tuple[Array, Array]:
+    """``input_mean`` and ``input_scale``: ``n_in`` finite values each, the scales positive."""
     mean = np.asarray(z["input_mean"], dtype=np.float64)
     scale = np.asarray(z["input_scale"], dtype=np.float64)
     if mean.shape != (n_in,) or scale.shape != (n_in,):
@@ -235,48 +276,64 @@ def _read(z: Any, path: Path) -> ModelFile:
         )
     if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(scale)) and np.all(scale > 0)):
         raise ModelFileError(f"{path}: input normalisation not finite or scale not positive")
+    return mean, scale
+
+
+def _check_classes(z: Any, path: Path) -> None:
+    """Refuse output classes other than :data:`CLASSES` in order."""
     classes = tuple(str(v) for v in np.asarray(z["classes"]).ravel())
     if classes != CLASSES:
         raise ModelFileError(f"{path}: classes {classes}, expected {CLASSES}")
+
+
+def _read_layers(z: Any, path: Path, n_in: int) -> list[tuple[Array, Array]]:
+    """The dense layers ``(W, b)``, chained from ``n_in`` inputs to one output per class."""
     n_layers = _scalar(z, "n_layers", path, int)
     if n_layers < 1:
         raise ModelFileError(f"{path}: n_layers = {n_layers}: at least one layer is needed")
     weights: list[tuple[Array, Array]] = []
     width = n_in
     for i in range(n_layers):
-        if f"W{i}" not in z.files or f"b{i}" not in z.files:
-            raise ModelFileError(f"{path}: layer {i} missing (W{i}/b{i})")
-        W = np.asarray(z[f"W{i}"], dtype=np.float64)
-        b = np.asarray(z[f"b{i}"], dtype=np.float64)
-        if W.ndim != 2 or W.shape[1] != width or b.shape != (W.shape[0],):
-            raise ModelFileError(
-                f"{path}: layer {i} has W {W.shape}, b {b.shape}; expected W (·, {width})"
-            )
-        if not (np.all(np.isfinite(W)) and np.all(np.isfinite(b))):
-            raise ModelFileError(f"{path}: layer {i} has non-finite weights")
+        W, b = _read_layer(z, path, i, width)
         weights.append((W, b))
         width = W.shape[0]
     if width != len(CLASSES):
         raise ModelFileError(f"{path}: {width} outputs, expected {len(CLASSES)}")
-    activation = _scalar(z, "activation", path, str)
+    return weights
+
+
+def _read_layer(z: Any, path: Path, i: int, width: int) -> tuple[Array, Array]:
+    """Layer ``i``: ``W`` of shape (out, ``width``) and ``b`` of shape (out,), all finite."""
+    if f"W{i}" not in z.files or f"b{i}" not in z.files:
+        raise ModelFileError(f"{path}: layer {i} missing (W{i}/b{i})")
+    W = np.asarray(z[f"W{i}"], dtype=np.float64)
+    b = np.asarray(z[f"b{i}"], dtype=np.float64)
+    if W.ndim != 2 or W.shape[1] != width or b.shape != (W.shape[0],):
+        raise ModelFileError(
+            f"{path}: layer {i} has W {W.shape}, b {b.shape}; expected W (·, {width})"
+        )
+    if not (np.all(np.isfinite(W)) and np.all(np.isfinite(b))):
+        raise ModelFileError(f"{path}: layer {i} has non-finite weights")
+    return W, b
+
+
+def _read_activation(z: Any, path: Path) -> str:
+    """The hidden activation, one of :data:`ACTIVATIONS`."""
+    activation: str = _scalar(z, "activation", path, str)
     if activation not in ACTIVATIONS:
         raise ModelFileError(f"{path}: activation {activation!r}, expected one of {ACTIVATIONS}")
-    min_dwell = _scalar(z, "min_dwell", path, int) if "min_dwell" in z.files else 0
-    meta: dict[str, Any] = {}
-    if "metadata" in z.files:
-        try:
-            meta = json.loads(str(z["metadata"].item()))
-        except (json.JSONDecodeError, ValueError):
-            raise ModelFileError(f"{path}: metadata is not valid JSON") from None
-    return ModelFile(
-        layout=layout,
-        weights=weights,
-        input_mean=mean,
-        input_scale=scale,
-        activation=activation,
-        min_dwell=max(0, min_dwell),
-        metadata=meta,
-    )
+    return activation
+
+
+def _read_metadata(z: Any, path: Path) -> dict[str, Any]:
+    """The JSON metadata (empty when the file has none)."""
+    if "metadata" not in z.files:
+        return {}
+    try:
+        meta: dict[str, Any] = json.loads(str(z["metadata"].item()))
+    except (json.JSONDecodeError, ValueError):
+        raise ModelFileError(f"{path}: metadata is not valid JSON") from None
+    return meta
 
 
 class MLP:

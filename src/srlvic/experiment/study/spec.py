@@ -27,7 +27,7 @@ import types
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from pydantic import Field, ValidationError, field_validator, model_validator
 
@@ -36,6 +36,9 @@ from srlvic.errors import ConfigError, read_text_file
 from srlvic.experiment.config import merge_dicts
 from srlvic.gait.config import GaitConfig
 from srlvic.parameters import Params, one_line
+
+if TYPE_CHECKING:
+    from srlvic.experiment.config import Config
 
 HASH_LENGTH = 16
 """Hex digits of a run's hash."""
@@ -530,100 +533,193 @@ def study_from_dict(
     """Validate and expand a study given as a dictionary (relative paths from ``folder``)."""
     from srlvic.experiment.config import Config
 
-    try:
-        spec = StudySpec.model_validate(data)
-    except ValidationError as exc:
-        raise ConfigError(one_line(exc)) from None
+    spec = _validate_study(data)
     res = _Resolver(spec, Path(folder).resolve())
     defaults = Config().to_dict()
     study_base = _base(spec.base, "")
-    experiments = spec.experiment or (ExperimentSpec(name="main"),)
     plan = StudyPlan(spec=spec, path=path, text=text, experiments=[], rows=[])
-    for ei, ex in enumerate(experiments):
-        where = f"experiment.{ei}." if spec.experiment else ""
-        label = f"experiment {ex.name!r}: " if spec.experiment else ""
-
-        def pick(name: str, ex: ExperimentSpec = ex) -> Any:
-            v = getattr(ex, name)
-            return v if v is not None else getattr(spec, name)
-
-        sources = pick("sources")
-        if sources is None:
-            raise ConfigError(f"{label}no sources (give [[sources]] or [[experiment.sources]])")
-        src_where = where if ex.sources is not None else ""
-        controllers = list(pick("controllers") or CONTROLLER_KINDS)
-        seeds = list(pick("seeds") or (0,))
-        duration = pick("duration")
-        base = merge(study_base, _base(ex.base, where))
-        grid_where = where if (ex.grid is not None or ex.points is not None) else ""
-        keys, points = _grid_points(pick("grid"), pick("points"), grid_where)
-
-        expanded: list[tuple[str, str, dict[str, Any], tuple[float, ...] | None]] = []
-        for si, src in enumerate(sources):
-            sw = f"{src_where}sources.{si}."
-            gait = src.gait_overrides()
-            if src.glob is not None:
-                for f in res.glob(src.glob, f"{sw}glob"):
-                    expanded.append((f.stem, res.label(f), {**gait, "file": str(f)}, src.speeds))
-            elif src.file is not None:
-                f = res.path(str(src.file), f"{sw}file")
-                name = src.name or f.stem
-                expanded.append((name, res.label(f), {**gait, "file": str(f)}, src.speeds))
-            else:
-                expanded.append((src.name or "normative", "normative", gait, src.speeds))
-        names = [e[0] for e in expanded]
-        for n in names:
-            if names.count(n) > 1:
-                raise ConfigError(
-                    f"{label}subject {n!r} appears twice among the sources (name them apart)"
-                )
-        if any(e[3] is not None for e in expanded):
-            if SPEED_KEY in keys:
-                raise ConfigError(f"{label}{SPEED_KEY} is both a grid key and a source's speeds")
-            keys = [SPEED_KEY, *keys]
-        plan.experiments.append(Experiment(ex.name, keys, names, controllers))
-
-        for subject, source, gait, speeds in expanded:
-            for speed in speeds if speeds is not None else (None,):
-                for point in points:
-                    variation = dict(point)
-                    over = {"gait": dict(gait)}
-                    if speed is not None:
-                        variation = {SPEED_KEY: speed, **variation}
-                        over["gait"]["speed_m_s"] = speed
-                        if "file" in gait:
-                            over["gait"]["use_file_speed"] = False
-                    merged = merge(merge(base, over), unflatten(point))
-                    desc = ", ".join(
-                        f"{k}={_display(v)}" for k, v in {"subject": subject, **variation}.items()
-                    )
-                    merged = _resolve_paths(merged, res, f"{label}{desc}: ")
-                    for seed in seeds:
-                        for kind in controllers:
-                            sim = {"controllers": [kind], "seed": seed}
-                            if duration is not None:
-                                sim["duration"] = duration
-                            full = merge(merge(defaults, merged), {"simulation": sim})
-                            try:
-                                cfg = Config.model_validate(full)
-                            except ValidationError as exc:
-                                raise ConfigError(f"{label}{desc}: {one_line(exc)}") from None
-                            cfg_dict = cfg.to_dict()
-                            h = config_hash(cfg_dict)
-                            run = plan.runs.setdefault(h, RunSpec(hash=h, config=cfg_dict))
-                            plan.rows.append(
-                                Row(
-                                    experiment=ex.name,
-                                    subject=subject,
-                                    source=source,
-                                    controller=kind,
-                                    seed=seed,
-                                    duration_s=cfg.simulation.duration,
-                                    variation=variation,
-                                    run=run,
-                                )
-                            )
+    for ei, ex in enumerate(spec.experiment or (ExperimentSpec(name="main"),)):
+        _add_experiment(plan, ex, ei, res, defaults, study_base)
     return plan
+
+
+class _Subject(NamedTuple):
+    """A gait source as expanded: one subject of an experiment."""
+
+    name: str
+    source: str
+    """Machine-independent label of the data (:meth:`_Resolver.label`, or ``normative``)."""
+    gait: dict[str, Any]
+    """The ``[gait]`` keys of its runs (with ``file`` for a recording)."""
+    speeds: tuple[float, ...] | None
+
+
+@dataclass(frozen=True)
+class _Runs:
+    """What every run of one experiment shares."""
+
+    experiment: str
+    label: str
+    """Prefix of the experiment's error messages (empty for a single experiment)."""
+    res: _Resolver
+    defaults: dict[str, Any]
+    base: dict[str, Any]
+    controllers: list[str]
+    seeds: list[int]
+    duration: float | None
+
+
+def _validate_study(data: dict[str, Any]) -> StudySpec:
+    """The study's declaration, validated (a one-line :class:`ConfigError` otherwise)."""
+    try:
+        return StudySpec.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(one_line(exc)) from None
+
+
+def _pick(spec: StudySpec, ex: ExperimentSpec, name: str) -> Any:
+    """An experiment's key, or the study's top-level value when the experiment leaves it out."""
+    v = getattr(ex, name)
+    return v if v is not None else getattr(spec, name)
+
+
+def _add_experiment(
+    plan: StudyPlan,
+    ex: ExperimentSpec,
+    ei: int,
+    res: _Resolver,
+    defaults: dict[str, Any],
+    study_base: dict[str, Any],
+) -> None:
+    """Append experiment ``ei`` to ``plan``: its description, then its rows and runs."""
+    spec = plan.spec
+    where = f"experiment.{ei}." if spec.experiment else ""
+    label = f"experiment {ex.name!r}: " if spec.experiment else ""
+    sources = _pick(spec, ex, "sources")
+    if sources is None:
+        raise ConfigError(f"{label}no sources (give [[sources]] or [[experiment.sources]])")
+    runs = _Runs(
+        experiment=ex.name,
+        label=label,
+        res=res,
+        defaults=defaults,
+        base=merge(study_base, _base(ex.base, where)),
+        controllers=list(_pick(spec, ex, "controllers") or CONTROLLER_KINDS),
+        seeds=list(_pick(spec, ex, "seeds") or (0,)),
+        duration=_pick(spec, ex, "duration"),
+    )
+    grid_where = where if (ex.grid is not None or ex.points is not None) else ""
+    keys, points = _grid_points(_pick(spec, ex, "grid"), _pick(spec, ex, "points"), grid_where)
+    subjects = _expand_sources(sources, where if ex.sources is not None else "", res)
+    names = _subject_names(subjects, label)
+    keys = _with_speed_key(subjects, keys, label)
+    plan.experiments.append(Experiment(ex.name, keys, names, runs.controllers))
+    for subject in subjects:
+        for speed in subject.speeds if subject.speeds is not None else (None,):
+            for point in points:
+                _add_point(plan, runs, subject, speed, point)
+
+
+def _expand_sources(sources: tuple[SourceSpec, ...], where: str, res: _Resolver) -> list[_Subject]:
+    """The subjects of an experiment's sources, in order (a glob gives one per matching file)."""
+    subjects: list[_Subject] = []
+    for si, src in enumerate(sources):
+        subjects += _expand_source(src, f"{where}sources.{si}.", res)
+    return subjects
+
+
+def _expand_source(src: SourceSpec, where: str, res: _Resolver) -> list[_Subject]:
+    """The subjects of one source: the files of a glob, one file, or the normative gait."""
+    gait = src.gait_overrides()
+    if src.glob is not None:
+        return [
+            _Subject(f.stem, res.label(f), {**gait, "file": str(f)}, src.speeds)
+            for f in res.glob(src.glob, f"{where}glob")
+        ]
+    if src.file is not None:
+        f = res.path(str(src.file), f"{where}file")
+        return [_Subject(src.name or f.stem, res.label(f), {**gait, "file": str(f)}, src.speeds)]
+    return [_Subject(src.name or "normative", "normative", gait, src.speeds)]
+
+
+def _subject_names(subjects: list[_Subject], label: str) -> list[str]:
+    """The subjects' names (a one-line error when two sources give the same name)."""
+    names = [s.name for s in subjects]
+    for n in names:
+        if names.count(n) > 1:
+            raise ConfigError(
+                f"{label}subject {n!r} appears twice among the sources (name them apart)"
+            )
+    return names
+
+
+def _with_speed_key(subjects: list[_Subject], keys: list[str], label: str) -> list[str]:
+    """The variation keys, led by ``gait.speed_m_s`` when a source sweeps speeds."""
+    if not any(s.speeds is not None for s in subjects):
+        return keys
+    if SPEED_KEY in keys:
+        raise ConfigError(f"{label}{SPEED_KEY} is both a grid key and a source's speeds")
+    return [SPEED_KEY, *keys]
+
+
+def _add_point(
+    plan: StudyPlan,
+    runs: _Runs,
+    subject: _Subject,
+    speed: float | None,
+    point: dict[str, Any],
+) -> None:
+    """Append the rows of one subject at one speed and grid point: one per seed and controller."""
+    variation, over = _variation(subject, speed, point)
+    where = f"{runs.label}{variation_label({'subject': subject.name, **variation})}: "
+    merged = merge(merge(runs.base, over), unflatten(point))
+    merged = _resolve_paths(merged, runs.res, where)
+    for seed in runs.seeds:
+        for kind in runs.controllers:
+            cfg = _run_config(runs, merged, seed, kind, where)
+            cfg_dict = cfg.to_dict()
+            h = config_hash(cfg_dict)
+            run = plan.runs.setdefault(h, RunSpec(hash=h, config=cfg_dict))
+            plan.rows.append(
+                Row(
+                    experiment=runs.experiment,
+                    subject=subject.name,
+                    source=subject.source,
+                    controller=kind,
+                    seed=seed,
+                    duration_s=cfg.simulation.duration,
+                    variation=variation,
+                    run=run,
+                )
+            )
+
+
+def _variation(
+    subject: _Subject, speed: float | None, point: dict[str, Any]
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The varied keys of a grid point at a speed, and the ``[gait]`` overrides of its runs."""
+    variation = dict(point)
+    over = {"gait": dict(subject.gait)}
+    if speed is not None:
+        variation = {SPEED_KEY: speed, **variation}
+        over["gait"]["speed_m_s"] = speed
+        if "file" in subject.gait:
+            over["gait"]["use_file_speed"] = False
+    return variation, over
+
+
+def _run_config(runs: _Runs, merged: dict[str, Any], seed: int, kind: str, where: str) -> Config:
+    """The validated configuration of one run: defaults, the point's overrides, seed, controller."""
+    from srlvic.experiment.config import Config
+
+    sim: dict[str, Any] = {"controllers": [kind], "seed": seed}
+    if runs.duration is not None:
+        sim["duration"] = runs.duration
+    full = merge(merge(runs.defaults, merged), {"simulation": sim})
+    try:
+        return Config.model_validate(full)
+    except ValidationError as exc:
+        raise ConfigError(f"{where}{one_line(exc)}") from None
 
 
 def variation_label(variation: dict[str, Any]) -> str:
