@@ -59,6 +59,138 @@ def _comparisons_table(agg: Any) -> Any:
     return t
 
 
+def _check_options(workers: int | None, attempts: int, loop: str) -> None:
+    """Refuse out-of-range option values (``srlvic: error: ...``, status 2)."""
+    if workers is not None and workers < 0:
+        raise fail(f"--workers {workers}: must be >= 0")
+    if attempts < 1:
+        raise fail(f"--attempts {attempts}: must be >= 1")
+    if loop not in ("compiled", "python"):
+        raise fail(f"--loop {loop}: expected compiled or python")
+
+
+def _print_dry_run(plan: Any, out: Path, force: bool, console: Any) -> None:
+    """``--dry-run``: each experiment's grid on the console, the run counts on stdout."""
+    from srlvic.experiment.study.execute import pending_runs
+
+    todo, done = pending_runs(plan, out, force)
+    for e in plan.experiments:
+        rows = [r for r in plan.rows if r.experiment == e.name]
+        points = {json.dumps(r.variation, sort_keys=True) for r in rows}
+        seeds = {r.seed for r in rows}
+        console.print(
+            f"{e.name}: {len(rows)} runs = {len(e.subjects)} subjects × "
+            f"{len(e.controllers)} controllers × {len(points)} variation points × "
+            f"{len(seeds)} seeds; varied: {', '.join(e.variation_keys) or 'nothing'}"
+        )
+    typer.echo(
+        f"{plan.name}: {len(plan.runs)} runs ({len(plan.rows)} table rows); "
+        f"{len(done)} done, {len(todo)} to do in {out}"
+    )
+
+
+class _ProgressBar:
+    """``run_study``'s callbacks: a progress task made on start, updated on each result."""
+
+    def __init__(self, progress: Any, console: Any, name: str) -> None:
+        self.progress = progress
+        self.console = console
+        self.name = name
+        self.task_id: Any = None
+        self.report: Any = None
+
+    def on_start(self, report: Any) -> None:
+        """Say what is skipped and shipped, then add the task."""
+        n = len(report.todo)
+        if report.skipped:
+            self.console.print(
+                f"{len(report.skipped)} of {report.total} runs already done "
+                f"(skipped; --force reruns them)"
+            )
+        if report.inputs:
+            self.console.print(
+                f"read {report.inputs} input files here, shipped to the cluster "
+                f"({report.input_bytes / 1e6:.1f} MB)"
+            )
+        self.task_id = self.progress.add_task(
+            f"{self.name} [{report.backend}]", total=n, ok=0, failed=0, remaining=n
+        )
+        self.report = report
+
+    def on_result(self, rec: dict[str, Any]) -> None:
+        """Advance the bar; print a failed run's error."""
+        report = self.report
+        done = len(report.ok) + len(report.failed)
+        self.progress.update(
+            self.task_id,
+            completed=done,
+            ok=len(report.ok),
+            failed=len(report.failed),
+            remaining=len(report.todo) - done,
+        )
+        if rec["status"] != "ok":
+            self.progress.console.print(f"[red]run {rec['hash']} failed:[/] {rec['error']}")
+
+    def finished(self) -> int:
+        """Runs finished so far (0 before the start)."""
+        rep = self.report
+        return 0 if rep is None else len(rep.ok) + len(rep.failed)
+
+
+def _run_with_progress(plan: Any, out: Path, console: Any, **options: Any) -> Any:
+    """Run the study under a progress bar; its report. Ctrl-C: say how to resume, status 130."""
+    from rich.progress import Progress
+
+    from srlvic.experiment.study.execute import run_study
+
+    with Progress(*_progress_columns(), console=console, transient=False) as progress:
+        bar = _ProgressBar(progress, console, plan.name)
+        try:
+            return run_study(plan, out, on_start=bar.on_start, on_result=bar.on_result, **options)
+        except KeyboardInterrupt:
+            print(
+                f"srlvic: interrupted after {bar.finished()} runs (their results are kept): run "
+                "the same command again to resume",
+                file=sys.stderr,
+            )
+            raise typer.Exit(130) from None
+
+
+def _aggregate_and_summarise(
+    plan: Any,
+    out: Path,
+    report: Any,
+    console: Any,
+    figures: bool,
+    html_report: bool,
+    quiet: bool,
+) -> None:
+    """Write the tables, report and figures; print the comparisons and a summary line. Status 1
+    if a table row has no result."""
+    from rich.console import Console
+
+    from srlvic.experiment.study.outputs import aggregate
+
+    agg = aggregate(plan, out, figures=figures, html=html_report)
+    if not quiet:
+        table = _comparisons_table(agg)
+        if table is not None:
+            Console().print(table)
+        else:
+            console.print("no paired comparison with two or more subjects (see report.md)")
+    failed = sum(1 for r in agg.table.rows if r["status"] != "ok")
+    typer.echo(
+        f"{plan.name}: {len(report.ok)} runs done now, {len(report.skipped)} before, "
+        f"{len(report.failed)} failed, in {report.elapsed_s:.1f} s; results in {out}"
+    )
+    if failed:
+        print(
+            f"srlvic: {failed} table rows without a result (see {out / 'report.md'})",
+            file=sys.stderr,
+        )
+        raise typer.Exit(1)
+
+
 def register(app: typer.Typer) -> None:
     """Add ``study`` to the ``srlvic`` command."""
 
@@ -124,110 +256,19 @@ def register(app: typer.Typer) -> None:
         """
         from rich.console import Console
 
-        from srlvic.experiment.study.execute import pending_runs, run_study
-        from srlvic.experiment.study.outputs import aggregate
         from srlvic.experiment.study.spec import load_study
 
-        if workers is not None and workers < 0:
-            raise fail(f"--workers {workers}: must be >= 0")
-        if attempts < 1:
-            raise fail(f"--attempts {attempts}: must be >= 1")
-        if loop not in ("compiled", "python"):
-            raise fail(f"--loop {loop}: expected compiled or python")
+        _check_options(workers, attempts, loop)
         plan = load_study(file)
         out = out if out is not None else Path("srlvic-studies") / plan.name
         console = Console(stderr=True, quiet=quiet)
         if dry_run:
-            todo, done = pending_runs(plan, out, force)
-            for e in plan.experiments:
-                rows = [r for r in plan.rows if r.experiment == e.name]
-                points = {json.dumps(r.variation, sort_keys=True) for r in rows}
-                seeds = {r.seed for r in rows}
-                console.print(
-                    f"{e.name}: {len(rows)} runs = {len(e.subjects)} subjects × "
-                    f"{len(e.controllers)} controllers × {len(points)} variation points × "
-                    f"{len(seeds)} seeds; varied: {', '.join(e.variation_keys) or 'nothing'}"
-                )
-            typer.echo(
-                f"{plan.name}: {len(plan.runs)} runs ({len(plan.rows)} table rows); "
-                f"{len(done)} done, {len(todo)} to do in {out}"
-            )
+            _print_dry_run(plan, out, force, console)
             return
-
-        from rich.progress import Progress
-
-        with Progress(*_progress_columns(), console=console, transient=False) as progress:
-            task: dict[str, Any] = {}
-
-            def on_start(report: Any) -> None:
-                n = len(report.todo)
-                if report.skipped:
-                    console.print(
-                        f"{len(report.skipped)} of {report.total} runs already done "
-                        f"(skipped; --force reruns them)"
-                    )
-                if report.inputs:
-                    console.print(
-                        f"read {report.inputs} input files here, shipped to the cluster "
-                        f"({report.input_bytes / 1e6:.1f} MB)"
-                    )
-                task["id"] = progress.add_task(
-                    f"{plan.name} [{report.backend}]", total=n, ok=0, failed=0, remaining=n
-                )
-                task["report"] = report
-
-            def on_result(rec: dict[str, Any]) -> None:
-                report = task["report"]
-                done = len(report.ok) + len(report.failed)
-                progress.update(
-                    task["id"],
-                    completed=done,
-                    ok=len(report.ok),
-                    failed=len(report.failed),
-                    remaining=len(report.todo) - done,
-                )
-                if rec["status"] != "ok":
-                    progress.console.print(f"[red]run {rec['hash']} failed:[/] {rec['error']}")
-
-            try:
-                report = run_study(
-                    plan,
-                    out,
-                    workers=workers,
-                    ray=ray,
-                    force=force,
-                    on_start=on_start,
-                    on_result=on_result,
-                    attempts=attempts,
-                    loop=loop,
-                )
-            except KeyboardInterrupt:
-                rep = task.get("report")
-                n = 0 if rep is None else len(rep.ok) + len(rep.failed)
-                print(
-                    f"srlvic: interrupted after {n} runs (their results are kept): run the same "
-                    "command again to resume",
-                    file=sys.stderr,
-                )
-                raise typer.Exit(130) from None
-        agg = aggregate(plan, out, figures=figures, html=html_report)
-        if not quiet:
-            table = _comparisons_table(agg)
-            if table is not None:
-                Console().print(table)
-            else:
-                console.print("no paired comparison with two or more subjects (see report.md)")
-        failed = sum(1 for r in agg.table.rows if r["status"] != "ok")
-        typer.echo(
-            f"{plan.name}: {len(report.ok)} runs done now, {len(report.skipped)} before, "
-            f"{len(report.failed)} failed, in {report.elapsed_s:.1f} s; results in {out}"
+        report = _run_with_progress(
+            plan, out, console, workers=workers, ray=ray, force=force, attempts=attempts, loop=loop
         )
-        if failed:
-            print(
-                f"srlvic: {failed} table rows without a result (see {out / 'report.md'})",
-                file=sys.stderr,
-            )
-            raise typer.Exit(1)
+        _aggregate_and_summarise(plan, out, report, console, figures, html_report, quiet)
 
 
 __all__ = ["register"]

@@ -492,6 +492,109 @@ def _sensor(rots: dict[str, Rotation], seg: str) -> str | None:
     return None
 
 
+_IMU_SEGMENTS = ("pelvis", "femur_r", "femur_l", "tibia_r", "tibia_l", "calcn_r", "calcn_l")
+"""The segments read from an IMU orientations table (the calcn sensors are optional)."""
+
+
+def _calibration_pose(
+    rots: dict[str, Rotation], calibration: str | Path | None
+) -> dict[str, Rotation]:
+    """Per sensor, its standing orientation: the calibration file's row, or the walk's first."""
+    if calibration is not None:
+        _, cal_rots = read_imu_orientations(calibration)
+        return {n: r[0] for n, r in cal_rots.items()}
+    return {n: r[0] for n, r in rots.items()}
+
+
+def _segment_sensors(path: Path, rots: dict[str, Rotation]) -> dict[str, str]:
+    """Segment → sensor column; refuses a file without the pelvis or without a whole leg."""
+    seg = {}
+    for name in _IMU_SEGMENTS:
+        s = _sensor(rots, name)
+        if s is not None:
+            seg[name] = s
+    missing = [n for n in ("pelvis", "femur_r", "femur_l", "tibia_r", "tibia_l") if n not in seg]
+    if "pelvis" in missing or (
+        ("femur_l" in missing or "tibia_l" in missing)
+        and ("femur_r" in missing or "tibia_r" in missing)
+    ):
+        raise GaitFileError(path, f"missing sensors {missing} (found: {', '.join(rots)})")
+    return seg
+
+
+def _since_calibration(
+    rots: dict[str, Rotation],
+    cal: dict[str, Rotation],
+    seg: dict[str, str],
+    cal_path: str | Path,
+) -> dict[str, Rotation]:
+    """Per segment, its rotation since the calibration pose ``A_i = R_i(t)·R_i(0)ᵀ``."""
+    for n in seg.values():
+        if n not in cal:
+            raise GaitFileError(cal_path, f"calibration has no sensor {n!r}")
+    return {k: rots[n] * cal[n].inv() for k, n in seg.items()}
+
+
+def _rel(A: dict[str, Rotation], a: str, b: str) -> Array:
+    """Rotation vectors of segment ``b`` relative to segment ``a``."""
+    return np.asarray((A[a].inv() * A[b]).as_rotvec())
+
+
+def _vertical(vertical: int) -> Array:
+    """The unit vector along the earth frame's vertical axis."""
+    up = np.zeros(3)
+    up[vertical] = 1.0
+    return up
+
+
+def _knee_axis(path: Path, A: dict[str, Rotation], vertical: int) -> Array:
+    """The knees' principal (lateral) axis ``u``, signed for mostly positive knee flexion;
+    refused if it is not horizontal."""
+    knee_rv = [
+        _rel(A, f"femur_{s}", f"tibia_{s}")
+        for s in ("r", "l")
+        if f"femur_{s}" in A and f"tibia_{s}" in A
+    ]
+    allk = np.vstack(knee_rv)
+    _, _, vt = np.linalg.svd(allk, full_matrices=False)
+    u = vt[0]
+    if float(np.mean(allk @ u)) < 0:
+        u = -u
+    up = _vertical(vertical)
+    if abs(float(u @ up)) > 0.35:
+        raise GaitFileError(
+            path,
+            f"the knees' flexion axis is not horizontal (component {float(u @ up):.2f} along the "
+            f"vertical axis {'xyz'[vertical]}): wrong vertical axis?",
+        )
+    return np.asarray(u)
+
+
+def _joint_angles(A: dict[str, Rotation], u: Array) -> dict[str, Array]:
+    """Hip, knee (and ankle) flexion of each leg with both thigh and shank sensors [rad]."""
+    angles: dict[str, Array] = {}
+    for s, side in (("l", "left"), ("r", "right")):
+        if f"femur_{s}" in A and f"tibia_{s}" in A:
+            angles[f"{side}_hip"] = -_rel(A, "pelvis", f"femur_{s}") @ u
+            angles[f"{side}_knee"] = _rel(A, f"femur_{s}", f"tibia_{s}") @ u
+            if f"calcn_{s}" in A:
+                angles[f"{side}_ankle"] = -_rel(A, f"tibia_{s}", f"calcn_{s}") @ u
+    return angles
+
+
+def _torso_pitch(pelvis: Rotation, u: Array, vertical: int) -> Array:
+    """Z-Y-X pitch of the pelvis sensor's rotation in the calibration body frame (x forward,
+    y = u, z up) [rad]."""
+    up = _vertical(vertical)
+    uh = u - (u @ up) * up
+    uh /= np.linalg.norm(uh)
+    fwd = np.cross(uh, up)
+    body = np.column_stack([fwd, uh, up])  # calibration body frame in earth axes
+    m = Rotation.from_matrix(body.T) * pelvis * Rotation.from_matrix(body)
+    e = np.asarray(m.as_euler("ZYX"))
+    return np.asarray(e[:, 1])
+
+
 def load_imu_orientations(
     path: str | Path,
     options: LoadOptions | None = None,
@@ -513,62 +616,12 @@ def load_imu_orientations(
     t, rots = read_imu_orientations(path)
     if t.shape[0] < 2:
         raise GaitFileError(path, "holds a single pose (a calibration file), not a walk")
-    if calibration is not None:
-        _, cal_rots = read_imu_orientations(calibration)
-        cal = {n: r[0] for n, r in cal_rots.items()}
-    else:
-        cal = {n: r[0] for n, r in rots.items()}
-    seg = {}
-    for name in ("pelvis", "femur_r", "femur_l", "tibia_r", "tibia_l", "calcn_r", "calcn_l"):
-        s = _sensor(rots, name)
-        if s is not None:
-            seg[name] = s
-    missing = [n for n in ("pelvis", "femur_r", "femur_l", "tibia_r", "tibia_l") if n not in seg]
-    if "pelvis" in missing or (
-        ("femur_l" in missing or "tibia_l" in missing)
-        and ("femur_r" in missing or "tibia_r" in missing)
-    ):
-        raise GaitFileError(path, f"missing sensors {missing} (found: {', '.join(rots)})")
-    for n in seg.values():
-        if n not in cal:
-            raise GaitFileError(calibration or path, f"calibration has no sensor {n!r}")
-    A = {k: rots[n] * cal[n].inv() for k, n in seg.items()}
-
-    def rel(a: str, b: str) -> Array:
-        return np.asarray((A[a].inv() * A[b]).as_rotvec())
-
-    knee_rv = [
-        rel(f"femur_{s}", f"tibia_{s}")
-        for s in ("r", "l")
-        if f"femur_{s}" in A and f"tibia_{s}" in A
-    ]
-    allk = np.vstack(knee_rv)
-    _, _, vt = np.linalg.svd(allk, full_matrices=False)
-    u = vt[0]
-    if float(np.mean(allk @ u)) < 0:
-        u = -u
-    up = np.zeros(3)
-    up[vertical] = 1.0
-    if abs(float(u @ up)) > 0.35:
-        raise GaitFileError(
-            path,
-            f"the knees' flexion axis is not horizontal (component {float(u @ up):.2f} along the "
-            f"vertical axis {'xyz'[vertical]}): wrong vertical axis?",
-        )
-    uh = u - (u @ up) * up
-    uh /= np.linalg.norm(uh)
-    fwd = np.cross(uh, up)
-    body = np.column_stack([fwd, uh, up])  # calibration body frame in earth axes
-    angles: dict[str, Array] = {}
-    for s, side in (("l", "left"), ("r", "right")):
-        if f"femur_{s}" in A and f"tibia_{s}" in A:
-            angles[f"{side}_hip"] = -rel("pelvis", f"femur_{s}") @ u
-            angles[f"{side}_knee"] = rel(f"femur_{s}", f"tibia_{s}") @ u
-            if f"calcn_{s}" in A:
-                angles[f"{side}_ankle"] = -rel(f"tibia_{s}", f"calcn_{s}") @ u
-    m = Rotation.from_matrix(body.T) * A["pelvis"] * Rotation.from_matrix(body)
-    e = np.asarray(m.as_euler("ZYX"))
-    pitch = e[:, 1]
+    cal = _calibration_pose(rots, calibration)
+    seg = _segment_sensors(path, rots)
+    A = _since_calibration(rots, cal, seg, calibration or path)
+    u = _knee_axis(path, A, vertical)
+    angles = _joint_angles(A, u)
+    pitch = _torso_pitch(A["pelvis"], u, vertical)
     for k, vals in angles.items():
         check_angle_units(path, k, vals, "radians")
     raw = RawWalk(
