@@ -242,6 +242,15 @@ IN_LOOP_RECORDINGS: tuple[tuple[str, str | None, dict[str, Any]], ...] = (
 """Walks of the in-the-loop comparison: the configuration's own gait and real recordings."""
 
 
+IN_LOOP_RUNS = (
+    ("iic_low", "iic_low", "rule"),
+    ("iic_high", "iic_high", "rule"),
+    ("vic_rule", "vic", "rule"),
+    ("vic_network", "vic", "network"),
+)
+"""The runs of each walk in the loop: (label, controller, phase source)."""
+
+
 def in_loop(
     cfg: Config,
     model_path: Path | None = None,
@@ -251,10 +260,7 @@ def in_loop(
 ) -> list[dict[str, Any]]:
     """Run LI, HI, VIC (rule) and VIC (network) on each walk; the findings for both VICs, the
     network's agreement with the true labels in the loop and its label changes."""
-    from srlvic.experiment.assemble import make_controller, prepare
-    from srlvic.experiment.metrics import summarize
-    from srlvic.experiment.training.dataset import label_sequence
-    from srlvic.sim.runner import simulate
+    from srlvic.experiment.assemble import prepare
 
     shared = shared or shared_gait_dir()
     rows: list[dict[str, Any]] = []
@@ -270,62 +276,79 @@ def in_loop(
         )
         progress(f"in the loop: {name}")
         prepared = prepare(rcfg)
-        pcfg = prepared.config
-        sc = prepared.scenario
-        n = min(sc.n_ticks, round(duration / sc.dt))
-        summaries: dict[str, Any] = {}
-        logs = {}
-        for label, kind, source in (
-            ("iic_low", "iic_low", "rule"),
-            ("iic_high", "iic_high", "rule"),
-            ("vic_rule", "vic", "rule"),
-            ("vic_network", "vic", "network"),
-        ):
-            ccfg = pcfg.replace(
-                controller=pcfg.controller.replace(
-                    phase_source=source,
-                    network=str(model_path) if model_path is not None else None,
-                )
-            )
-            ctrl = make_controller(ccfg, prepared.controller_model, kind)
-            log = simulate(sc, ctrl, seed=pcfg.simulation.seed, n_ticks=n)
-            logs[label] = log
-            summaries[label] = summarize(log, pcfg.simulation.step_threshold)
-        lo, hi = summaries["iic_low"], summaries["iic_high"]
-        net_log = logs["vic_network"]
-        truth = label_sequence(net_log["grf"][:, 2], pcfg.controller.phase_rule, net_log.dt)
-        loop_rep = sequence_report([(truth, net_log["phase"].astype(np.int8))], net_log.dt)
-        rule_log = logs["vic_rule"]
-        truth_r = label_sequence(rule_log["grf"][:, 2], pcfg.controller.phase_rule, rule_log.dt)
-        rule_rep = sequence_report([(truth_r, rule_log["phase"].astype(np.int8))], rule_log.dt)
-        rows.append(
-            {
-                "walk": name,
-                "steps": {k: int(s["steps"]) for k, s in summaries.items()},
-                "peak_force_N": {k: s["peak_force_N"]["mean"] for k, s in summaries.items()},
-                "rmsj": {k: s["rmsj"]["mean"] for k, s in summaries.items()},
-                "swing_rmse_deg": {
-                    k: [s["rmse_hip_swing_deg"], s["rmse_knee_swing_deg"]]
-                    for k, s in summaries.items()
-                },
-                "guard_rejections": {k: s["guard_rejections"] for k, s in summaries.items()},
-                "findings_rule": findings(lo, hi, summaries["vic_rule"]),
-                "findings_network": findings(lo, hi, summaries["vic_network"]),
-                "network_in_loop": {
-                    "accuracy": loop_rep["accuracy"],
-                    "f1": {c: x["f1"] for c, x in loop_rep["per_class"].items()},
-                    "delay_touchdown_median_ms": loop_rep["delay_touchdown"]["median_ms"],
-                    "delay_cm_st_median_ms": loop_rep["delay_cm_st"]["median_ms"],
-                    "flips": loop_rep["flips"],
-                },
-                "rule_in_loop": {
-                    "accuracy": rule_rep["accuracy"],
-                    "f1": {c: x["f1"] for c, x in rule_rep["per_class"].items()},
-                    "flips": rule_rep["flips"],
-                },
-            }
-        )
+        summaries, logs = _in_loop_runs(prepared, model_path, duration)
+        rows.append(_in_loop_row(name, summaries, logs, prepared.config.controller.phase_rule))
     return rows
+
+
+def _in_loop_runs(
+    prepared: Any, model_path: Path | None, duration: float
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The runs of :data:`IN_LOOP_RUNS` on one prepared walk of ``duration`` [s]: summaries and
+    logs by label."""
+    from srlvic.experiment.assemble import make_controller
+    from srlvic.experiment.metrics import summarize
+    from srlvic.sim.runner import simulate
+
+    pcfg = prepared.config
+    sc = prepared.scenario
+    n = min(sc.n_ticks, round(duration / sc.dt))
+    summaries: dict[str, Any] = {}
+    logs = {}
+    for label, kind, source in IN_LOOP_RUNS:
+        ccfg = pcfg.replace(
+            controller=pcfg.controller.replace(
+                phase_source=source,
+                network=str(model_path) if model_path is not None else None,
+            )
+        )
+        ctrl = make_controller(ccfg, prepared.controller_model, kind)
+        log = simulate(sc, ctrl, seed=pcfg.simulation.seed, n_ticks=n)
+        logs[label] = log
+        summaries[label] = summarize(log, pcfg.simulation.step_threshold)
+    return summaries, logs
+
+
+def _phase_agreement(log: Any, rule: Any) -> dict[str, Any]:
+    """How the run's phase labels agree with the true ones (the rule on the true ground force)."""
+    from srlvic.experiment.training.dataset import label_sequence
+
+    truth = label_sequence(log["grf"][:, 2], rule, log.dt)
+    return sequence_report([(truth, log["phase"].astype(np.int8))], log.dt)
+
+
+def _in_loop_row(
+    name: str, summaries: dict[str, Any], logs: dict[str, Any], rule: Any
+) -> dict[str, Any]:
+    """One walk's row: per run the steps, support, RMSJ, swing tracking and guard; the findings
+    for both VICs; both phase sources' agreement in the loop."""
+    lo, hi = summaries["iic_low"], summaries["iic_high"]
+    loop_rep = _phase_agreement(logs["vic_network"], rule)
+    rule_rep = _phase_agreement(logs["vic_rule"], rule)
+    return {
+        "walk": name,
+        "steps": {k: int(s["steps"]) for k, s in summaries.items()},
+        "peak_force_N": {k: s["peak_force_N"]["mean"] for k, s in summaries.items()},
+        "rmsj": {k: s["rmsj"]["mean"] for k, s in summaries.items()},
+        "swing_rmse_deg": {
+            k: [s["rmse_hip_swing_deg"], s["rmse_knee_swing_deg"]] for k, s in summaries.items()
+        },
+        "guard_rejections": {k: s["guard_rejections"] for k, s in summaries.items()},
+        "findings_rule": findings(lo, hi, summaries["vic_rule"]),
+        "findings_network": findings(lo, hi, summaries["vic_network"]),
+        "network_in_loop": {
+            "accuracy": loop_rep["accuracy"],
+            "f1": {c: x["f1"] for c, x in loop_rep["per_class"].items()},
+            "delay_touchdown_median_ms": loop_rep["delay_touchdown"]["median_ms"],
+            "delay_cm_st_median_ms": loop_rep["delay_cm_st"]["median_ms"],
+            "flips": loop_rep["flips"],
+        },
+        "rule_in_loop": {
+            "accuracy": rule_rep["accuracy"],
+            "f1": {c: x["f1"] for c, x in rule_rep["per_class"].items()},
+            "flips": rule_rep["flips"],
+        },
+    }
 
 
 def jsonable(x: Any) -> Any:
