@@ -168,12 +168,15 @@ def test_killed_study_resumes_with_only_the_missing_runs(
 
 
 def test_ray_local_gives_the_same_table_as_the_local_pool(
-    reference: Path, small: Path, tmp_path: Path
+    reference: Path, small: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """``ray = "local"``: the study starts a Ray instance of its own and stops it at the end (the
-    multi-node cluster: test_cluster.py)."""
+    multi-node cluster: test_cluster.py), also when the environment names a cluster that is
+    gone (``RAY_ADDRESS``, as the file a dead cluster leaves in /tmp/ray: Ray would try to join
+    it and refuse ``num_cpus``)."""
     ray = pytest.importorskip("ray", reason="Ray is not installed (pip install 'srlvic[cluster]')")
     assert not ray.is_initialized()
+    monkeypatch.setenv("RAY_ADDRESS", "127.0.0.1:9")  # the discard port: no cluster there
     plan = load_study(small)
     try:
         report = run_study(plan, tmp_path, ray="local", workers=2)

@@ -230,12 +230,16 @@ def _connect_ray(address: str, workers: int | None) -> bool:
     ray = _import_ray()
     if ray.is_initialized():
         return False
-    kwargs: dict[str, Any] = {"log_to_driver": False, "include_dashboard": False}
-    if address == "local":
-        if workers:
-            kwargs["num_cpus"] = workers
-    else:
-        kwargs["address"] = address
+    # "local" is passed on: Ray then starts an instance of its own even when RAY_ADDRESS or the
+    # last cluster's file (/tmp/ray/ray_current_cluster, left behind by one that died) names
+    # another; without an address, ray.init would try to join that one
+    kwargs: dict[str, Any] = {
+        "address": address,
+        "log_to_driver": False,
+        "include_dashboard": False,
+    }
+    if address == "local" and workers:
+        kwargs["num_cpus"] = workers
     try:
         ray.init(**kwargs)
     except ConnectionError as exc:
