@@ -275,11 +275,29 @@ def _study_figures_html(out: Path) -> str:
 
 def study_report_html(plan: StudyPlan, agg: Aggregate, out: Path) -> str:
     """The study's page."""
-    from srlvic.experiment.report import esc, page, table_html, versions_html
+    from srlvic.experiment.report import page, versions_html
     from srlvic.experiment.study.aggregate import load_records
-    from srlvic.experiment.study.execute import STUDY_FILE
 
     records = load_records(plan, out)
+    parts = [
+        _overview_html(plan, agg),
+        _findings_html(plan, agg),
+        "<h2>Figures</h2>" + _study_figures_html(out),
+        _conditions_html(agg),
+        _statistics_html(agg),
+        _failed_html(agg),
+        "<h2>Gait sources and licences</h2>" + _sources_html(plan, records),
+        _reproduce_html(plan, out),
+    ]
+    versions = sorted({str(r.get("version")) for r in records.values()})
+    parts.append("<h2>Versions</h2>" + versions_html(", ".join(versions) or None))
+    return page(f"srlvic study {plan.name}", "".join(parts))
+
+
+def _overview_html(plan: StudyPlan, agg: Aggregate) -> str:
+    """Title, description, the runs' status and trial durations, one line per experiment."""
+    from srlvic.experiment.report import esc
+
     t = agg.table
     status = [r["status"] for r in t.rows]
     durations = sorted({r["duration_s"] for r in t.rows})
@@ -298,17 +316,30 @@ def study_report_html(plan: StudyPlan, agg: Aggregate, out: Path) -> str:
             f"({esc(', '.join(e.subjects))}); controllers {esc(', '.join(e.controllers))};"
             f" varied: {esc(keys)}</li>"
         )
-    parts.append("</ul><h2>The paper's findings, per condition</h2>")
-    parts.append(
+    parts.append("</ul>")
+    return "".join(parts)
+
+
+def _findings_html(plan: StudyPlan, agg: Aggregate) -> str:
+    """The paper's findings per condition, with the legend."""
+    from srlvic.experiment.report import table_html
+
+    header, rows = condition_findings(plan, agg)
+    return (
+        "<h2>The paper's findings, per condition</h2>"
         '<p class="muted">Each cell: the verdict on the condition (the mean over its runs of '
         "each run's mean over steps; tracking and soundness: the worst run), then in how many "
         "subjects it holds (their runs alone); the numbers show on hovering. n/a: a controller "
         "the finding compares was not run.</p>"
+        + _findings_legend()
+        + table_html(header, rows, num_from=2)
     )
-    header, rows = condition_findings(plan, agg)
-    parts.append(_findings_legend() + table_html(header, rows, num_from=2))
-    parts.append("<h2>Figures</h2>" + _study_figures_html(out))
-    parts.append("<h2>Conditions (mean ± SD across runs)</h2>")
+
+
+def _conditions_html(agg: Aggregate) -> str:
+    """The conditions table (mean ± SD across runs of each reported metric)."""
+    from srlvic.experiment.report import esc, table_html
+
     cond_header = [
         "experiment",
         "controller",
@@ -328,39 +359,57 @@ def study_report_html(plan: StudyPlan, agg: Aggregate, out: Path) -> str:
         ]
         for r in agg.conditions.rows
     ]
-    parts.append(table_html(cond_header, cond_rows, num_from=3))
-    parts.append(
+    return "<h2>Conditions (mean ± SD across runs)</h2>" + table_html(
+        cond_header, cond_rows, num_from=3
+    )
+
+
+def _statistics_html(agg: Aggregate) -> str:
+    """The paired comparisons across subjects (Wilcoxon signed-rank, rank-biserial r)."""
+    from srlvic.experiment.report import esc, table_html
+
+    rows = [[esc(c) for c in r] for r in comparison_rows(agg)]
+    return (
         '<h2>Statistics: paired comparisons across subjects</h2><p class="muted">Each '
         "subject's value is the mean over its seeds of the run's mean over steps. Wilcoxon "
         "signed-rank test (two-sided) of a − b; r_rb: matched-pairs rank-biserial correlation "
         "(−1: a lower for every subject); 'a lower': subjects with a < b. All metrics: "
-        "comparisons.csv.</p>"
+        "comparisons.csv.</p>" + table_html(COMPARISON_HEADER, rows, num_from=4)
     )
-    rows = [[esc(c) for c in r] for r in comparison_rows(agg)]
-    parts.append(table_html(COMPARISON_HEADER, rows, num_from=4))
-    failed = [r for r in t.rows if r["status"] == "failed"]
-    if failed:
-        parts.append(
-            "<h2>Failed runs</h2><ul>"
-            + "".join(
-                f"<li><code>{esc(r['hash'])}</code> {esc(r['experiment'])} / {esc(r['subject'])} / "
-                f"{esc(r['controller'])}: {esc(r['error'])}</li>"
-                for r in failed
-            )
-            + "</ul>"
+
+
+def _failed_html(agg: Aggregate) -> str:
+    """The failed runs with their errors (nothing when none failed)."""
+    from srlvic.experiment.report import esc
+
+    failed = [r for r in agg.table.rows if r["status"] == "failed"]
+    if not failed:
+        return ""
+    return (
+        "<h2>Failed runs</h2><ul>"
+        + "".join(
+            f"<li><code>{esc(r['hash'])}</code> {esc(r['experiment'])} / {esc(r['subject'])} / "
+            f"{esc(r['controller'])}: {esc(r['error'])}</li>"
+            for r in failed
         )
-    parts.append("<h2>Gait sources and licences</h2>" + _sources_html(plan, records))
+        + "</ul>"
+    )
+
+
+def _reproduce_html(plan: StudyPlan, out: Path) -> str:
+    """The commands that reproduce the study, and the study file's text."""
+    from srlvic.experiment.report import esc
+    from srlvic.experiment.study.execute import STUDY_FILE
+
     study_file = plan.path if plan.path is not None else out / STUDY_FILE
-    parts.append(
+    html = (
         f"<h2>Reproduce</h2><pre>srlvic study {esc(study_file)} --out {esc(out)}\n"
         f'srlvic report {esc(out)}</pre><p class="muted">Runs already in the folder are '
         "skipped; --force reruns them. Every run's resolved configuration: plan.json.</p>"
     )
     if plan.text:
-        parts.append(f"<h2>Study file</h2><pre>{esc(plan.text)}</pre>")
-    versions = sorted({str(r.get("version")) for r in records.values()})
-    parts.append("<h2>Versions</h2>" + versions_html(", ".join(versions) or None))
-    return page(f"srlvic study {plan.name}", "".join(parts))
+        html += f"<h2>Study file</h2><pre>{esc(plan.text)}</pre>"
+    return html
 
 
 def write_study_report_html(plan: StudyPlan, agg: Aggregate, out: Path) -> Path:
