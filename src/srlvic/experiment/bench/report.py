@@ -97,28 +97,49 @@ def _f(x: Any, fmt: str = ".2f") -> str:
     return format(x, fmt)
 
 
-def tables(doc: dict[str, Any]) -> list[Any]:
-    """The document as rich tables."""
+def _table(title: str, cols: tuple[str, ...], caption: str | None = None) -> Any:
+    """An empty rich table with columns ``cols`` (the first left-aligned, the rest right)."""
     from rich.table import Table
 
-    def table(title: str, cols: tuple[str, ...], caption: str | None = None) -> Any:
-        t = Table(title=title, caption=caption)
-        for i, col in enumerate(cols):
-            t.add_column(col, justify="left" if i == 0 else "right")
-        return t
+    t = Table(title=title, caption=caption)
+    for i, col in enumerate(cols):
+        t.add_column(col, justify="left" if i == 0 else "right")
+    return t
 
-    out: list[Any] = []
+
+def tables(doc: dict[str, Any]) -> list[Any]:
+    """The document as rich tables."""
+    out: list[Any] = [_headline(doc), _tick_table(doc), _plant_table(doc), _closed_table(doc)]
+    anchors = {k: v for k, v in doc.get("anchors", {}).items() if k != "pd_gains"}
+    if anchors:
+        out.append(_anchors_table(anchors, doc.get("ratios", {})))
+    if doc.get("batched") or doc.get("hardware"):
+        out.append(_compiled_table(doc))
+    if doc.get("end_to_end"):
+        out.append(_end_to_end_table(doc["end_to_end"]))
+    out += _responsive_tables(doc, _table)
+    out.append(_targets_table(doc))
+    return out
+
+
+def _headline(doc: dict[str, Any]) -> str:
+    """One line of rich markup: budget, time stamp, machine, load and scenario (durations in s,
+    rates in Hz)."""
     mach = doc.get("machine", {})
     sc = doc.get("scenario", {})
     load = f"load average (1, 5, 15 min) before {doc.get('load_before')}, after {doc.get('load_after')}"
-    out.append(
+    return (
         f"[bold]srlvic bench[/bold] ({doc['budget']['name']}) {doc.get('timestamp')}: "
         f"{mach.get('cpu_model', '?')}, {mach.get('cores')} cores, pinned to core "
         f"{mach.get('pinned_core')}; Python {mach.get('python')}; {load}. Default "
         f"configuration, {sc.get('duration_s', 0):g} s runs, control {1 / sc.get('dt_control_s', 1):g}"
         f" Hz, physics {1 / sc.get('dt_physics_s', 1):g} Hz."
     )
-    t = table(
+
+
+def _tick_table(doc: dict[str, Any]) -> Any:
+    """Control-tick latency per controller [µs], and the controllers that could not be built."""
+    t = _table(
         "Control tick (each tick timed)",
         ("controller", "phase source", "median µs", "p99 µs", "p99.9 µs", "max µs",
          "phase source µs"),
@@ -137,22 +158,29 @@ def tables(doc: dict[str, Any]) -> list[Any]:
         )
     for name, why in doc.get("missing", {}).items():
         t.add_row(name, "", "n/a", "", "", "", why[:40])
-    out.append(t)
+    return t
 
-    t = table(
+
+def _plant_table(doc: dict[str, Any]) -> Any:
+    """Plant step per backend: one control period and one physics step [µs]."""
+    t = _table(
         "Plant step (one control period of physics)",
         ("backend", "median µs", "p99 µs", "per physics step µs", "periods"),
     )
-    sub = sc.get("substeps", 2)
+    sub = doc.get("scenario", {}).get("substeps", 2)
     for backend, s in doc.get("plant", {}).items():
         t.add_row(
             backend, _f(s["median_us"]), _f(s["p99_us"]), _f(s["median_us"] / sub), str(s["n"])
         )
-    out.append(t)
+    return t
 
+
+def _closed_table(doc: dict[str, Any]) -> Any:
+    """Closed-loop speed per controller: µs per tick, real-time factor and its ratio to each
+    anchor's."""
     r = doc.get("ratios", {})
-    anchors = {k: v for k, v in doc.get("anchors", {}).items() if k != "pd_gains"}
-    t = table(
+    names = doc.get("controllers", {})
+    t = _table(
         "Closed loop (sensors, controller, plant, log): real-time factor, and ÷ each anchor's",
         ("controller", "phase source", "µs per tick", "real time ×", "(per CPU s)", "÷ Pinocchio",
          "÷ MuJoCo", "contact"),
@@ -168,96 +196,103 @@ def tables(doc: dict[str, Any]) -> list[Any]:
             _f(r.get(f"speed_{name}_over_mujoco")),
             _f(s["contact_fraction"], ".0%"),
         )
-    out.append(t)
+    return t
 
-    if anchors:
-        t = table(
-            "Anchors: same SRL, torso trajectory, reference and steps; joint PD each tick",
-            ("anchor", "µs per period", "µs per physics step", "native step µs", "real time ×",
-             "kernel step ÷ anchor"),
-        )  # fmt: skip
-        for name, a in anchors.items():
-            if not a.get("available"):
-                t.add_row(name, "n/a", a.get("reason", "")[:40], "", "", "")
-                continue
-            t.add_row(
-                name,
-                _f(a["per_control_period_us"]),
-                _f(a["per_physics_step_us"]),
-                _f(a.get("mj_step_us")),
-                _f(a["rtf"], ".1f"),
-                _f(r.get(f"step_time_kernel_over_{name}"), ".3f"),
-            )
-        out.append(t)
 
+def _anchors_table(anchors: dict[str, Any], r: dict[str, Any]) -> Any:
+    """Each anchor's time per control period and per physics step [µs] and its real-time factor
+    (``r``: the document's ratios)."""
+    t = _table(
+        "Anchors: same SRL, torso trajectory, reference and steps; joint PD each tick",
+        ("anchor", "µs per period", "µs per physics step", "native step µs", "real time ×",
+         "kernel step ÷ anchor"),
+    )  # fmt: skip
+    for name, a in anchors.items():
+        if not a.get("available"):
+            t.add_row(name, "n/a", a.get("reason", "")[:40], "", "", "")
+            continue
+        t.add_row(
+            name,
+            _f(a["per_control_period_us"]),
+            _f(a["per_physics_step_us"]),
+            _f(a.get("mj_step_us")),
+            _f(a["rtf"], ".1f"),
+            _f(r.get(f"step_time_kernel_over_{name}"), ".3f"),
+        )
+    return t
+
+
+def _compiled_table(doc: dict[str, Any]) -> Any:
+    """The compiled loop: batched throughput, the hardware profile and the compile time [s]."""
+    t = _table("Compiled loop: batched throughput and the hardware profile", ("figure", "value"))
+    for prof, bt in (doc.get("batched") or {}).items():
+        t.add_row(
+            f"batched, {prof}, {bt['runs']} runs on {bt['threads']} threads [sim s / wall s]",
+            _f(bt["sim_s_per_wall_s"], ".0f"),
+        )
     hw = doc.get("hardware")
-    if doc.get("batched") or hw:
-        t = table(
-            "Compiled loop: batched throughput and the hardware profile",
-            ("figure", "value"),
+    if hw:
+        _hardware_rows(t, hw)
+    comp = doc.get("compile")
+    if comp and "compile_s" in comp:
+        t.add_row("first run: numba compile time, empty cache [s]", _f(comp["compile_s"], ".1f"))
+    return t
+
+
+def _hardware_rows(t: Any, hw: dict[str, Any]) -> None:
+    """Add the hardware profile's rows to ``t``: real-time factors, the ratio to MuJoCo, batched
+    throughput (sim s per wall s) and the mechanisms' cost [µs per tick]."""
+    prof = hw["profile"]
+    for name, c in hw.get("closed_loop", {}).items():
+        t.add_row(f"{prof}: {name} real time ×", _f(c["rtf"], ".1f"))
+    t.add_row(
+        f"{prof}: vic_compiled ÷ MuJoCo at dt {hw['dt_physics_s']:g} s "
+        "(rigid SRL: not the same plant)",
+        _f(hw.get("speed_vic_compiled_over_mujoco")),
+    )
+    bt = hw.get("batched")
+    if bt:
+        t.add_row(
+            f"{prof}: batched, {bt['runs']} runs on {bt['threads']} threads [sim s / wall s]",
+            _f(bt["sim_s_per_wall_s"], ".0f"),
         )
-        for prof, bt in (doc.get("batched") or {}).items():
+    t.add_row(
+        f"{prof}: compiled VIC, µs per tick (the full profile)",
+        _f(hw.get("mechanisms_ref_us_per_tick")),
+    )
+    for label, m in hw.get("mechanisms", {}).items():
+        if "error" in m:
+            t.add_row(f"  {label}", m["error"][:40])
+        else:
             t.add_row(
-                f"batched, {prof}, {bt['runs']} runs on {bt['threads']} threads [sim s / wall s]",
-                _f(bt["sim_s_per_wall_s"], ".0f"),
+                f"  {label}: µs per tick (saves)",
+                f"{_f(m['us_per_tick'])} ({_f(m['saves_us_per_tick'])})",
             )
-        if hw:
-            cl = hw.get("closed_loop", {})
-            for name, c in cl.items():
-                t.add_row(f"{hw['profile']}: {name} real time ×", _f(c["rtf"], ".1f"))
-            t.add_row(
-                f"{hw['profile']}: vic_compiled ÷ MuJoCo at dt {hw['dt_physics_s']:g} s "
-                "(rigid SRL: not the same plant)",
-                _f(hw.get("speed_vic_compiled_over_mujoco")),
-            )
-            bt = hw.get("batched")
-            if bt:
-                t.add_row(
-                    f"{hw['profile']}: batched, {bt['runs']} runs on {bt['threads']} threads "
-                    "[sim s / wall s]",
-                    _f(bt["sim_s_per_wall_s"], ".0f"),
-                )
-            t.add_row(
-                f"{hw['profile']}: compiled VIC, µs per tick (the full profile)",
-                _f(hw.get("mechanisms_ref_us_per_tick")),
-            )
-            for label, m in hw.get("mechanisms", {}).items():
-                if "error" in m:
-                    t.add_row(f"  {label}", m["error"][:40])
-                else:
-                    t.add_row(
-                        f"  {label}: µs per tick (saves)",
-                        f"{_f(m['us_per_tick'])} ({_f(m['saves_us_per_tick'])})",
-                    )
-        comp = doc.get("compile")
-        if comp and "compile_s" in comp:
-            t.add_row(
-                "first run: numba compile time, empty cache [s]", _f(comp["compile_s"], ".1f")
-            )
-        out.append(t)
 
-    if doc.get("end_to_end"):
-        t = table(
-            "End to end: default `srlvic simulate`, child process",
-            ("run", "wall s", "CPU s", "peak RSS MiB"),
+
+def _end_to_end_table(runs: dict[str, Any]) -> Any:
+    """Each end-to-end ``srlvic simulate``: wall and CPU time [s], peak RSS [MiB]."""
+    t = _table(
+        "End to end: default `srlvic simulate`, child process",
+        ("run", "wall s", "CPU s", "peak RSS MiB"),
+    )
+    for label, e in runs.items():
+        t.add_row(
+            f"{e['command']} ({label} numba cache)",
+            _f(e["wall_s"]),
+            _f(e["cpu_s"]),
+            _f(e["peak_rss_mib"], ".0f"),
         )
-        for label, e in doc["end_to_end"].items():
-            t.add_row(
-                f"{e['command']} ({label} numba cache)",
-                _f(e["wall_s"]),
-                _f(e["cpu_s"]),
-                _f(e["peak_rss_mib"], ".0f"),
-            )
-        out.append(t)
+    return t
 
-    out += _responsive_tables(doc, table)
 
-    t = table("Targets", ("target", "bound", "measured", "met"))
+def _targets_table(doc: dict[str, Any]) -> Any:
+    """Each target: its bound, the measured value and whether it is met."""
+    t = _table("Targets", ("target", "bound", "measured", "met"))
     for row in doc.get("targets", []):
         met = {True: "yes", False: "NO", None: "—"}[row["met"]]
         t.add_row(row["what"], row["target"], _f(row["value"]), met)
-    out.append(t)
-    return out
+    return t
 
 
 def _responsive_tables(doc: dict[str, Any], table: Any) -> list[Any]:

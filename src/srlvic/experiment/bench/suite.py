@@ -6,7 +6,7 @@ import gc
 import os
 import time
 from collections.abc import Callable
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -126,6 +126,43 @@ def _measure(
     note: Callable[[str], None],
     all_cores: set[int] | None = None,
 ) -> None:
+    """Every measurement, in order, into ``doc``."""
+    prepared, n, doc["scenario"] = _prepare_main(b, note)
+    sc, cfg = prepared.scenario, prepared.config
+    seed = cfg.simulation.seed
+    ctrls, doc["missing"] = controllers(prepared)
+    doc["controllers"] = _describe(ctrls)
+    overhead = _timer_overhead_ns()
+    doc["timer_overhead_ns"] = overhead
+
+    _warm_up(sc, ctrls, n, seed)
+    closed, ticks, vic_log, log = _python_loops(sc, ctrls, n, seed, overhead, note)
+    compiled, log = _compiled_loops(sc, ctrls, n, seed, note, log)
+    closed.update(compiled)
+    doc["closed_loop"] = closed
+    doc["tick"] = ticks
+
+    note("plant step")
+    if vic_log is None:  # VIC could not be built: replay another controller's torques
+        vic_log = log
+    doc["plant"] = _plant(sc, np.ascontiguousarray(vic_log["tau"]), b, overhead)
+    if anchors:
+        doc["anchors"] = _anchors(sc, cfg, n, b, note)
+    if "vic" in ctrls:
+        note(f"batched: {BATCH_THREADS} threads")
+        with _cores(all_cores):
+            doc["batched"] = {MAIN_PROFILE: batched(sc, [ctrls["vic"]], n, seed, BATCH_THREADS)}
+    del prepared, ctrls
+    doc["hardware"] = _hardware(b, anchors, note, all_cores)
+    _responsive(doc, b, cold, note, all_cores)
+    if e2e:
+        doc["end_to_end"] = _end_to_end(b, cold, note, all_cores)
+    doc["ratios"] = ratios(doc)
+
+
+def _prepare_main(b: Budget, note: Callable[[str], None]) -> tuple[Any, int, dict[str, Any]]:
+    """The default scenario on the main profile: ``(prepared, ticks to run, its description)``
+    (times in s)."""
     note("preparing the default scenario (ideal profile)")
     t0 = time.perf_counter()
     # at least 5 s of gait: the link fit of the default configuration (shaping.preload) needs a
@@ -133,9 +170,8 @@ def _measure(
     prepared = default_prepared(max(b.duration, 5.0), MAIN_PROFILE)
     sc = prepared.scenario
     cfg = prepared.config
-    seed = cfg.simulation.seed
     n = min(sc.n_ticks, round(b.duration / sc.dt))
-    doc["scenario"] = {
+    scenario = {
         "profile": MAIN_PROFILE,
         "prepare_s": time.perf_counter() - t0,
         "dt_control_s": sc.dt,
@@ -146,22 +182,38 @@ def _measure(
         "gait": str(sc.meta.get("source")),
         "stride_time_s": sc.meta.get("stride_time_s"),
     }
-    ctrls, missing = controllers(prepared)
-    doc["missing"] = missing
-    doc["controllers"] = {
+    return prepared, n, scenario
+
+
+def _describe(ctrls: dict[str, Any]) -> dict[str, Any]:
+    """Each controller's kind, phase source and backend."""
+    return {
         name: {"kind": c.kind, "phase_source": phase_source_name(c), "backend": c.backend}
         for name, c in ctrls.items()
     }
-    overhead = _timer_overhead_ns()
-    doc["timer_overhead_ns"] = overhead
 
-    # warm-up: load the compiled kernels and touch every path once
+
+def _warm_up(sc: Any, ctrls: dict[str, Any], n: int, seed: int) -> None:
+    """Load the compiled kernels and touch every path once (up to 200 ticks per controller)."""
     for c in ctrls.values():
         closed_loop(sc, c, min(n, 200), seed)
 
+
+def _python_loops(
+    sc: Any,
+    ctrls: dict[str, Any],
+    n: int,
+    seed: int,
+    overhead: float,
+    note: Callable[[str], None],
+) -> tuple[dict[str, Any], dict[str, Any], Any, Any]:
+    """Each controller's Python closed loop of ``n`` ticks, then its ticks timed on that run's
+    stream (``overhead``: the timer's [ns]): ``(closed-loop figures, tick latencies, VIC's log or
+    None, the last log)``."""
     closed: dict[str, Any] = {}
     ticks: dict[str, Any] = {}
     vic_log = None
+    log = None
     for name, c in ctrls.items():
         note(f"closed loop {name}: {n * sc.dt:g} s")
         gc.collect()
@@ -170,22 +222,46 @@ def _measure(
         note(f"control tick {name}: {n} ticks")
         meas, ref = measurement_stream(sc, log, seed)
         gc.collect()
-        ticks[name] = latency_stats(tick_latency(c, meas, ref), overhead)
-        ticks[name]["stream"] = "its closed-loop run"
-        ps_ns, _ = phase_source_latency(c, meas, ref)
-        ticks[name]["phase_source_median_us"] = latency_stats(ps_ns, overhead)["median_us"]
+        ticks[name] = _tick_figures(c, meas, ref, overhead)
         if name == "vic":
             vic_log = log
             stride = float(sc.meta.get("stride_time_s", float("nan")))
-            gc.collect()
-            synth = synthetic_contact(meas, stride)
-            stats = latency_stats(tick_latency(c, synth, ref), overhead)
-            stats["stream"] = "its closed-loop run with a synthetic foot force (60 % stance)"
-            ps_ns, stats["phase_changes"] = phase_source_latency(c, synth, ref)
-            stats["phase_source_median_us"] = latency_stats(ps_ns, overhead)["median_us"]
-            ticks["vic_contact"] = stats
-            del synth
+            ticks["vic_contact"] = _contact_ticks(c, meas, ref, stride, overhead)
         del meas, ref
+    return closed, ticks, vic_log, log
+
+
+def _tick_figures(c: Any, meas: Array, ref: Array, overhead: float) -> dict[str, Any]:
+    """Latency of ``c``'s tick and of its phase source on its closed-loop stream [µs]
+    (``overhead``: the timer's [ns])."""
+    stats = latency_stats(tick_latency(c, meas, ref), overhead)
+    stats["stream"] = "its closed-loop run"
+    ps_ns, _ = phase_source_latency(c, meas, ref)
+    stats["phase_source_median_us"] = latency_stats(ps_ns, overhead)["median_us"]
+    return stats
+
+
+def _contact_ticks(
+    c: Any, meas: Array, ref: Array, stride: float, overhead: float
+) -> dict[str, Any]:
+    """As :func:`_tick_figures` on the stream with a synthetic foot force (``stride`` [s]), and
+    how often the phase changes."""
+    gc.collect()
+    synth = synthetic_contact(meas, stride)
+    stats = latency_stats(tick_latency(c, synth, ref), overhead)
+    stats["stream"] = "its closed-loop run with a synthetic foot force (60 % stance)"
+    ps_ns, stats["phase_changes"] = phase_source_latency(c, synth, ref)
+    stats["phase_source_median_us"] = latency_stats(ps_ns, overhead)["median_us"]
+    return stats
+
+
+def _compiled_loops(
+    sc: Any, ctrls: dict[str, Any], n: int, seed: int, note: Callable[[str], None], log: Any
+) -> tuple[dict[str, Any], Any]:
+    """The compiled closed loop of each VIC variant (``n`` ticks, after a warm-up run):
+    ``({"<name>_compiled": figures}, the last log)`` (``log``: the last log so far, returned if
+    no variant runs)."""
+    closed: dict[str, Any] = {}
     for name in [k for k in ("vic", "vic_rule", "vic_network") if k in ctrls]:
         c = ctrls[name]
         closed_loop(sc, c, min(n, 200), seed, "compiled")  # load the compiled loop
@@ -196,41 +272,47 @@ def _measure(
             **_closed_figures(log, n, sc.dt, wall, cpu_s),
             "loop": log.meta["loop"],
         }
-    doc["closed_loop"] = closed
-    doc["tick"] = ticks
+    return closed, log
 
-    note("plant step")
-    if vic_log is None:  # VIC could not be built: replay another controller's torques
-        vic_log = log
-    taus = np.ascontiguousarray(vic_log["tau"])
+
+def _plant(sc: Any, taus: Array, b: Budget, overhead: float) -> dict[str, Any]:
+    """The plant step replaying ``taus`` on each backend: latency per control period and per
+    physics step [µs] (``overhead``: the timer's [ns])."""
     plant: dict[str, Any] = {}
     for backend, periods in (("kernel", None), ("pinocchio", b.pinocchio_periods)):
         gc.collect()
         stats = latency_stats(plant_latency(sc, taus, backend, periods), overhead)
         stats["per_physics_step_us"] = stats["median_us"] / sc.plant.substeps
         plant[backend] = stats
-    doc["plant"] = plant
+    return plant
 
-    if anchors:
-        gains = PDGains.from_config(cfg)
-        m = min(n, round(b.anchor_duration / sc.dt))
-        note(f"anchor: bare Pinocchio loop, {m * sc.dt:g} s")
-        gc.collect()
-        pin_anchor = pinocchio_anchor(sc, gains, m)
-        note(f"anchor: MuJoCo, {m * sc.dt:g} s")
-        gc.collect()
-        try:
-            mj_anchor = mujoco_anchor(sc, gains, m)
-        except Exception as exc:  # a broken MuJoCo install must not stop the benchmark
-            mj_anchor = {"available": False, "reason": f"{type(exc).__name__}: {exc}"}
-        doc["anchors"] = {"pinocchio": pin_anchor, "mujoco": mj_anchor}
-        doc["anchors"]["pd_gains"] = asdict(gains)
-    if "vic" in ctrls:
-        note(f"batched: {BATCH_THREADS} threads")
-        with _cores(all_cores):
-            doc["batched"] = {MAIN_PROFILE: batched(sc, [ctrls["vic"]], n, seed, BATCH_THREADS)}
-    del prepared, ctrls
-    doc["hardware"] = _hardware(b, anchors, note, all_cores)
+
+def _anchors(sc: Any, cfg: Any, n: int, b: Budget, note: Callable[[str], None]) -> dict[str, Any]:
+    """The bare Pinocchio and the MuJoCo anchors (``b.anchor_duration`` [s] of simulated time)
+    and the PD gains they use."""
+    gains = PDGains.from_config(cfg)
+    m = min(n, round(b.anchor_duration / sc.dt))
+    note(f"anchor: bare Pinocchio loop, {m * sc.dt:g} s")
+    gc.collect()
+    pin_anchor = pinocchio_anchor(sc, gains, m)
+    note(f"anchor: MuJoCo, {m * sc.dt:g} s")
+    gc.collect()
+    try:
+        mj_anchor = mujoco_anchor(sc, gains, m)
+    except Exception as exc:  # a broken MuJoCo install must not stop the benchmark
+        mj_anchor = {"available": False, "reason": f"{type(exc).__name__}: {exc}"}
+    return {"pinocchio": pin_anchor, "mujoco": mj_anchor, "pd_gains": asdict(gains)}
+
+
+def _responsive(
+    doc: dict[str, Any],
+    b: Budget,
+    cold: bool,
+    note: Callable[[str], None],
+    all_cores: set[int] | None,
+) -> None:
+    """Into ``doc``: the compile time (``cold``), the CLI start-up times and the real-time
+    runtime loop (``b.runtime_duration`` [s], if set)."""
     if cold:
         note("compile time: empty numba cache (child process)")
         doc["compile"] = compile_time()
@@ -241,16 +323,19 @@ def _measure(
         with _cores(all_cores):  # the physics runs in its own process, on the other core
             doc["runtime"] = runtime_loop(b.runtime_duration)
 
-    if e2e:
-        runs = [False, True] if cold else [False]
-        out: dict[str, Any] = {}
-        for is_cold in runs:
-            label = "cold" if is_cold else "warm"
-            note(f"end to end: srlvic simulate ({label} numba cache)")
-            with _cores(all_cores):  # as a user runs it: on every core it was given
-                out[label] = end_to_end(b.e2e_duration, b.e2e_figures, cold=is_cold)
-        doc["end_to_end"] = out
-    doc["ratios"] = ratios(doc)
+
+def _end_to_end(
+    b: Budget, cold: bool, note: Callable[[str], None], all_cores: set[int] | None
+) -> dict[str, Any]:
+    """The default ``srlvic simulate`` end to end with a warm numba cache (and a cold one if
+    ``cold``), each on every core the process was given."""
+    out: dict[str, Any] = {}
+    for is_cold in [False, True] if cold else [False]:
+        label = "cold" if is_cold else "warm"
+        note(f"end to end: srlvic simulate ({label} numba cache)")
+        with _cores(all_cores):  # as a user runs it: on every core it was given
+            out[label] = end_to_end(b.e2e_duration, b.e2e_figures, cold=is_cold)
+    return out
 
 
 class _cores:
@@ -302,10 +387,8 @@ def _hardware(
 ) -> dict[str, Any]:
     """The default hardware profile: the Python and compiled closed loops, the MuJoCo anchor at
     its time step, the batched throughput and what each mechanism costs."""
-    import dataclasses
-
     from srlvic.experiment.assemble import make_controller
-    from srlvic.experiment.config import DEFAULT_PROFILE, merge_dicts
+    from srlvic.experiment.config import DEFAULT_PROFILE
 
     note(f"hardware profile {DEFAULT_PROFILE}: preparing")
     prepared = default_prepared(max(b.duration, 5.0))
@@ -319,22 +402,10 @@ def _hardware(
         "dt_physics_s": cfg.plant.dt_physics,
         "substeps": sc.plant.substeps,
     }
-    closed_loop(sc, vic, min(n, 200), seed, "compiled")
-    closed: dict[str, Any] = {}
-    for name, loop, m in (("vic", "python", n_py), ("vic_compiled", "compiled", n)):
-        note(f"hardware: closed loop {name}, {m * sc.dt:g} s")
-        gc.collect()
-        _, wall, cpu_s = closed_loop(sc, vic, m, seed, loop)
-        closed[name] = {"sim_s": m * sc.dt, "wall_s": wall, "cpu_s": cpu_s,
-                        "rtf": m * sc.dt / wall, "us_per_tick": wall / m * 1e6}  # fmt: skip
+    closed = _hardware_loops(sc, vic, n, n_py, seed, note)
     out["closed_loop"] = closed
     if anchors:
-        note("hardware: MuJoCo anchor at the hardware's time step (rigid SRL)")
-        m = min(n, round(b.anchor_duration / sc.dt))
-        try:
-            mj = mujoco_anchor(sc, PDGains.from_config(cfg), m)
-        except Exception as exc:
-            mj = {"available": False, "reason": f"{type(exc).__name__}: {exc}"}
+        mj = _hardware_anchor(sc, cfg, min(n, round(b.anchor_duration / sc.dt)), note)
         out["anchor_mujoco"] = mj
         if mj.get("available"):
             out["speed_vic_compiled_over_mujoco"] = closed["vic_compiled"]["rtf"] / mj["rtf"]
@@ -343,37 +414,88 @@ def _hardware(
         out["batched"] = batched(sc, [vic], n, seed, BATCH_THREADS)
     base = closed["vic_compiled"]["us_per_tick"]
     m = min(n, round(min(b.duration, 5.0) / sc.dt))
+    out["mechanisms"] = _mechanism_costs(prepared, m, base, note)
+    out["mechanisms_ref_us_per_tick"] = base
+    return out
+
+
+def _hardware_loops(
+    sc: Any, vic: Any, n: int, n_py: int, seed: int, note: Callable[[str], None]
+) -> dict[str, Any]:
+    """VIC's Python (``n_py`` ticks) and compiled (``n`` ticks) closed loops on the hardware
+    profile, after a compiled warm-up run: simulated, wall and CPU time [s], real-time factor
+    and µs per tick."""
+    closed_loop(sc, vic, min(n, 200), seed, "compiled")
+    closed: dict[str, Any] = {}
+    for name, loop, m in (("vic", "python", n_py), ("vic_compiled", "compiled", n)):
+        note(f"hardware: closed loop {name}, {m * sc.dt:g} s")
+        gc.collect()
+        _, wall, cpu_s = closed_loop(sc, vic, m, seed, loop)
+        closed[name] = {"sim_s": m * sc.dt, "wall_s": wall, "cpu_s": cpu_s,
+                        "rtf": m * sc.dt / wall, "us_per_tick": wall / m * 1e6}  # fmt: skip
+    return closed
+
+
+def _hardware_anchor(sc: Any, cfg: Any, m: int, note: Callable[[str], None]) -> dict[str, Any]:
+    """The MuJoCo anchor at the hardware's time step (``m`` ticks), or why it is unavailable."""
+    note("hardware: MuJoCo anchor at the hardware's time step (rigid SRL)")
+    try:
+        return mujoco_anchor(sc, PDGains.from_config(cfg), m)
+    except Exception as exc:
+        return {"available": False, "reason": f"{type(exc).__name__}: {exc}"}
+
+
+def _mechanism_costs(
+    prepared: Any, m: int, base: float, note: Callable[[str], None]
+) -> dict[str, Any]:
+    """Compiled VIC (``m`` ticks) on each variant of :data:`MECHANISMS` and on the ideal plant
+    at the same time step: µs per tick and what it saves over ``base`` [µs per tick]."""
+    from srlvic.experiment.assemble import make_controller
+    from srlvic.experiment.config import merge_dicts
+
+    sc, cfg = prepared.scenario, prepared.config
+    seed = cfg.simulation.seed
     costs: dict[str, Any] = {}
     data = cfg.to_dict()
     for label, over in MECHANISMS:
         note(f"hardware: variant {label}")
         try:
             vcfg = type(cfg).model_validate(merge_dicts(data, over))
-            vsc = dataclasses.replace(sc, hardware=vcfg.hardware)
+            vsc = replace(sc, hardware=vcfg.hardware)
             c = make_controller(vcfg, prepared.controller_model, "vic")
-            closed_loop(vsc, c, min(m, 100), seed, "compiled")
-            _, wall, _ = closed_loop(vsc, c, m, seed, "compiled")
-            us = wall / m * 1e6
+            us = _compiled_us_per_tick(vsc, c, m, seed)
             costs[label] = {"us_per_tick": us, "saves_us_per_tick": base - us}
         except Exception as exc:  # a variant the profile cannot express: say so
             costs[label] = {"error": f"{type(exc).__name__}: {exc}"[:200]}
-    ideal_cfg = type(cfg).model_validate(
+    ideal_cfg = _ideal_config(cfg, data)
+    isc = replace(sc, hardware=ideal_cfg.hardware)
+    c = make_controller(ideal_cfg, prepared.controller_model, "vic")
+    us = _compiled_us_per_tick(isc, c, m, seed)
+    costs["ideal plant at the same time step (all of it)"] = {
+        "us_per_tick": us,
+        "saves_us_per_tick": base - us,
+    }
+    return costs
+
+
+def _ideal_config(cfg: Any, data: dict[str, Any]) -> Any:
+    """``cfg`` (as ``data``, its dict) on the ideal plant at its physics time step."""
+    from srlvic.experiment.config import merge_dicts
+
+    return type(cfg).model_validate(
         merge_dicts(
             {k: v for k, v in data.items() if k != "hardware"},
             {"hardware": {"profile": "ideal"}, "plant": {"dt_physics": cfg.plant.dt_physics}},
         )
     )
-    isc = dataclasses.replace(sc, hardware=ideal_cfg.hardware)
-    c = make_controller(ideal_cfg, prepared.controller_model, "vic")
-    closed_loop(isc, c, min(m, 100), seed, "compiled")
-    _, wall, _ = closed_loop(isc, c, m, seed, "compiled")
-    costs["ideal plant at the same time step (all of it)"] = {
-        "us_per_tick": wall / m * 1e6,
-        "saves_us_per_tick": base - wall / m * 1e6,
-    }
-    out["mechanisms"] = costs
-    out["mechanisms_ref_us_per_tick"] = base
-    return out
+
+
+def _compiled_us_per_tick(sc: Any, c: Any, m: int, seed: int) -> float:
+    """Wall time per tick [µs] of ``c``'s compiled closed loop of ``m`` ticks, after a warm-up
+    run of up to 100 ticks."""
+    closed_loop(sc, c, min(m, 100), seed, "compiled")
+    _, wall, _ = closed_loop(sc, c, m, seed, "compiled")
+    return wall / m * 1e6
 
 
 def default_out() -> Path:
