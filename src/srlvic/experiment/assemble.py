@@ -242,51 +242,18 @@ def prepare(
     ``recording``: the walk itself, as it runs (not looped or resampled); ``inputs``: the files
     of ``cfg`` already read (:class:`RunInputs`).
     """
-    from srlvic.gait.reference.estimators import make_estimator, reference_trajectory
-
     inputs = inputs or RunInputs()
-    dt = cfg.plant.dt_control
     rec = load_recording(cfg, inputs) if recording is None else recording
-    cal = _given(inputs.calibration)
-    calibration = cal if cal is not None else cfg.gait.calibration
-    estimator = make_estimator(cfg.gait.reference, calibration, dt=dt)
-    q_d, v_d, a_d = reference_trajectory(rec, estimator, dt)
-    plant_model = SRLModel.from_params(cfg.srl, cfg.torso)
-    q_d, v_d, a_d = shape_reference(
-        q_d, v_d, a_d, cfg.shaping, plant_model.q_lower, plant_model.q_upper
-    )
+    q_d, v_d, a_d = _shaped_reference(cfg, rec, inputs)
     torso = TorsoTrajectory.from_motion(rec.t, rec.torso, cfg.plant.dt_physics)
     design: dict[str, Any] = {}
     if cfg.shaping.preload is not None:
-        # fit the SRL to the subject (the paper adjusts the rod length to each participant)
-        sub = cfg.plant.substeps
-        n = min(q_d.shape[0], (torso.n - 1) // sub + 1)
-        skip = min(n // 2, round(1.0 / dt))  # ignore the estimator's first second
-        scale = fit_link_scale(
-            q_d[skip:n],
-            torso.q_b[skip * sub : n * sub : sub, :3],
-            torso.q_b[skip * sub : n * sub : sub, 3:],
-            np.asarray(cfg.srl.mount_offset),
-            np.array([cfg.srl.thigh_length, cfg.srl.shank_length]),
-            cfg.srl.foot_radius,
-            cfg.shaping.preload,
-        )
-        srl = cfg.srl.replace(
-            thigh_length=cfg.srl.thigh_length * scale, shank_length=cfg.srl.shank_length * scale
-        )
-        cfg = cfg.replace(srl=srl)
-        plant_model = SRLModel.from_params(cfg.srl, cfg.torso)
-        design = {
-            "link_scale": scale,
-            "thigh_length_m": srl.thigh_length,
-            "shank_length_m": srl.shank_length,
-        }
+        cfg, design = _fit_to_subject(cfg, q_d, torso, cfg.shaping.preload)
     ground = cfg.ground
     if ground.belt_speed is None:
         ground = ground.replace(belt_speed=float(rec.speed_m_s) if rec.treadmill else 0.0)
-    stride = rec.stride_time
     scenario = Scenario(
-        srl_model=plant_model,
+        srl_model=SRLModel.from_params(cfg.srl, cfg.torso),
         torso=torso,
         q_d=q_d,
         v_d=v_d,
@@ -300,7 +267,7 @@ def prepare(
         drive_timeout=cfg.runtime.sim.command_timeout,
         meta={
             "source": rec.provenance.source,
-            "stride_time_s": float(stride),
+            "stride_time_s": float(rec.stride_time),
             "reference": cfg.gait.reference,
             "design": design,
         },
@@ -308,6 +275,55 @@ def prepare(
     return Prepared(
         recording=rec, scenario=scenario, controller_model=controller_model(cfg), config=cfg
     )
+
+
+def _shaped_reference(
+    cfg: Config, rec: GaitRecording, inputs: RunInputs
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The SRL's reference joint angles [rad], rates [rad/s] and accelerations [rad/s²] at the
+    control rate: the configured estimator (CLME or phase, with the calibration given in
+    ``inputs`` or the configuration) on ``rec``, then the stance posture and joint limits of
+    ``cfg.shaping``."""
+    from srlvic.gait.reference.estimators import make_estimator, reference_trajectory
+
+    dt = cfg.plant.dt_control
+    cal = _given(inputs.calibration)
+    calibration = cal if cal is not None else cfg.gait.calibration
+    estimator = make_estimator(cfg.gait.reference, calibration, dt=dt)
+    q_d, v_d, a_d = reference_trajectory(rec, estimator, dt)
+    model = SRLModel.from_params(cfg.srl, cfg.torso)
+    return shape_reference(q_d, v_d, a_d, cfg.shaping, model.q_lower, model.q_upper)
+
+
+def _fit_to_subject(
+    cfg: Config, q_d: np.ndarray, torso: TorsoTrajectory, preload: float
+) -> tuple[Config, dict[str, Any]]:
+    """Both links scaled so that the reference foot reaches ``preload`` [m] below
+    the ground at its deepest (the paper adjusts the rod length to each participant), the
+    estimator's first second ignored: the configuration with the scaled SRL, and what was
+    fitted (scale [-], link lengths [m])."""
+    dt = cfg.plant.dt_control
+    sub = cfg.plant.substeps
+    n = min(q_d.shape[0], (torso.n - 1) // sub + 1)
+    skip = min(n // 2, round(1.0 / dt))
+    scale = fit_link_scale(
+        q_d[skip:n],
+        torso.q_b[skip * sub : n * sub : sub, :3],
+        torso.q_b[skip * sub : n * sub : sub, 3:],
+        np.asarray(cfg.srl.mount_offset),
+        np.array([cfg.srl.thigh_length, cfg.srl.shank_length]),
+        cfg.srl.foot_radius,
+        preload,
+    )
+    srl = cfg.srl.replace(
+        thigh_length=cfg.srl.thigh_length * scale, shank_length=cfg.srl.shank_length * scale
+    )
+    design = {
+        "link_scale": scale,
+        "thigh_length_m": srl.thigh_length,
+        "shank_length_m": srl.shank_length,
+    }
+    return cfg.replace(srl=srl), design
 
 
 def make_controller(
