@@ -228,12 +228,26 @@ def judge(
 ) -> Cell:
     """The cell of ``run`` (with ``fault``) against its ``clean`` twin (see the module)."""
     n = min(clean.n, run.n)
-    dt = run.dt
-    reasons: list[str] = []
+    cell = _whole_run_cell(run, n, torque_limits, fault, gait)
+    reasons = _whole_run_reasons(clean, run, n, q_lower, q_upper, cell.limit_violations)
+    if cell.onset_s is None:
+        cell.reasons = ["not applied", *reasons]
+    else:
+        i0 = round(cell.onset_s / run.dt)
+        cell.time_to_safe_ms = _time_to_safe(run, i0, _silent_joints(fault))
+        reasons += _judge_from_onset(cell, clean, run, n, i0)
+        cell.reasons = reasons
+    cell.stable = not reasons
+    return cell
+
+
+def _whole_run_cell(run: RunLog, n: int, torque_limits: np.ndarray, fault: Any, gait: str) -> Cell:
+    """The cell with the numbers of the run's first ``n`` ticks and its fault window (stable
+    until judged; the numbers from the onset on still at their defaults)."""
     onset, end = _window(run)
     tau = run["tau"][:n]
     over = np.abs(tau) > torque_limits * (1.0 + 1e-9) + 1e-9
-    cell = Cell(
+    return Cell(
         fault=fault.name,
         controller=run.controller,
         gait=gait,
@@ -249,6 +263,19 @@ def judge(
         onset_s=onset,
         end_s=end,
     )
+
+
+def _whole_run_reasons(
+    clean: RunLog,
+    run: RunLog,
+    n: int,
+    q_lower: np.ndarray,
+    q_upper: np.ndarray,
+    limit_violations: int,
+) -> list[str]:
+    """Why the run's first ``n`` ticks are not stable: not finite, a joint beyond its stop
+    (``q_lower``, ``q_upper`` [rad]), the foot force against the clean run's, torque limits."""
+    reasons: list[str] = []
     if not all(np.all(np.isfinite(run[k][:n])) for k in TRUTH_FIELDS):
         reasons.append("not finite")
     q = run["q"][:n]
@@ -258,46 +285,81 @@ def judge(
     f_run, f_clean = run["grf"][:n, 2], clean["grf"][:n, 2]
     if f_run.max() > FORCE_BOUND * max(f_clean.max(), 1.0):
         reasons.append(f"foot force {f_run.max():.0f} N > {FORCE_BOUND:g} × clean")
-    if cell.limit_violations:
-        reasons.append(f"{cell.limit_violations} ticks beyond a torque limit")
-    if onset is None:
-        cell.reasons = ["not applied", *reasons]
-        cell.stable = not reasons
-        return cell
-    i0 = round(onset / dt)
+    if limit_violations:
+        reasons.append(f"{limit_violations} ticks beyond a torque limit")
+    return reasons
+
+
+def _silent_joints(fault: Any) -> set[int]:
+    """Indices (0 hip, 1 knee) of the joints a :class:`MotorSilent` fault silences (none for
+    another fault)."""
     silent = set()
     if isinstance(fault, MotorSilent):
         silent = {j for j, name in enumerate(("hip", "knee")) if fault.joint in ("both", name)}
-    cell.time_to_safe_ms = _time_to_safe(run, i0, silent)
-    e_run = np.abs(run["q"][:n] - run["q_d"][:n])
-    e_clean = np.abs(clean["q"][:n] - clean["q_d"][:n])
+    return silent
+
+
+def _tracking_error(log: RunLog, n: int) -> np.ndarray:
+    """|q − q_d| of each joint over the first ``n`` ticks [rad]."""
+    return np.abs(log["q"][:n] - log["q_d"][:n])
+
+
+def _judge_from_onset(cell: Cell, clean: RunLog, run: RunLog, n: int, i0: int) -> list[str]:
+    """Fill in the cell's numbers from the onset (tick ``i0``) on: excess tracking error,
+    recovery, changes over the window and the second after it, hip stiffness; the reasons they
+    give for instability."""
+    e_run, e_clean = _tracking_error(run, n), _tracking_error(clean, n)
     excess = np.max(e_run - e_clean, axis=1)
     cell.max_excess_deg = float(np.degrees(np.nanmax(excess[i0:]))) if i0 < n else math.nan
-    if end is None:
-        reasons.append("the fault still acts at the end of the run")
-    else:
-        i_end = round(end / dt)
-        i_chk = math.ceil((end + RECOVERY_DELAY) / dt - 1e-9)
-        bad = np.flatnonzero(~(excess[i_end:] < RECOVERY_TOLERANCE))
-        cell.recovery_s = float((bad[-1] + 1) * dt) if bad.size else 0.0
-        if n - i_chk < MIN_CHECK_SPAN / dt:
-            reasons.append("the run ends before recovery can be judged")
-        elif not np.all(excess[i_chk:] < RECOVERY_TOLERANCE):
-            worst = math.degrees(float(np.nanmax(excess[i_chk:])))
-            reasons.append(f"tracking error {worst:.1f}° above clean 1 s after the fault")
-        j1 = min(n, i_chk)
-        fr, fc = f_run[i0:j1].max(initial=0.0), f_clean[i0:j1].max(initial=0.0)
-        cell.peak_force_change = float((fr - fc) / fc) if fc > 1.0 else 0.0
-        rr = math.sqrt(float(np.mean(e_run[i0:j1] ** 2))) if j1 > i0 else 0.0
-        rc = math.sqrt(float(np.mean(e_clean[i0:j1] ** 2))) if j1 > i0 else 0.0
-        cell.rmse_change_deg = math.degrees(rr - rc)
-        k1 = min(n, i_end + 1)  # the window and the tick it closes on (a touchdown, say)
-        if k1 > i0:
-            cell.hip_K_max = float(np.max(run["K"][i0:k1]))
-            cell.hip_K_max_clean = float(np.max(clean["K"][i0:k1]))
-    cell.reasons = reasons
-    cell.stable = not reasons
-    return cell
+    if cell.end_s is None:
+        return ["the fault still acts at the end of the run"]
+    dt = run.dt
+    i_end = round(cell.end_s / dt)
+    i_chk = math.ceil((cell.end_s + RECOVERY_DELAY) / dt - 1e-9)
+    cell.recovery_s = _recovery_time(excess, i_end, dt)
+    reasons = _recovery_reasons(excess, n, i_chk, dt)
+    j1 = min(n, i_chk)
+    cell.peak_force_change = _peak_force_change(clean, run, n, i0, j1)
+    cell.rmse_change_deg = _rmse_change_deg(e_run, e_clean, i0, j1)
+    k1 = min(n, i_end + 1)  # the window and the tick it closes on (a touchdown, say)
+    if k1 > i0:
+        cell.hip_K_max = float(np.max(run["K"][i0:k1]))
+        cell.hip_K_max_clean = float(np.max(clean["K"][i0:k1]))
+    return reasons
+
+
+def _recovery_time(excess: np.ndarray, i_end: int, dt: float) -> float:
+    """[s] from the window's end (tick ``i_end``, ticks of ``dt`` [s]) until the excess
+    tracking error [rad] stays under :data:`RECOVERY_TOLERANCE`."""
+    bad = np.flatnonzero(~(excess[i_end:] < RECOVERY_TOLERANCE))
+    return float((bad[-1] + 1) * dt) if bad.size else 0.0
+
+
+def _recovery_reasons(excess: np.ndarray, n: int, i_chk: int, dt: float) -> list[str]:
+    """Why the run has not recovered from tick ``i_chk`` (:data:`RECOVERY_DELAY` after the
+    window) to its end (``n`` ticks of ``dt`` [s]); ``excess`` is the excess error [rad]."""
+    if n - i_chk < MIN_CHECK_SPAN / dt:
+        return ["the run ends before recovery can be judged"]
+    if not np.all(excess[i_chk:] < RECOVERY_TOLERANCE):
+        worst = math.degrees(float(np.nanmax(excess[i_chk:])))
+        return [f"tracking error {worst:.1f}° above clean 1 s after the fault"]
+    return []
+
+
+def _peak_force_change(clean: RunLog, run: RunLog, n: int, i0: int, j1: int) -> float:
+    """Relative change [-] of the peak vertical foot force over ticks ``i0`` … ``j1`` − 1 from
+    the clean run's (0 when the clean peak is at most 1 N)."""
+    f_run, f_clean = run["grf"][:n, 2], clean["grf"][:n, 2]
+    fr, fc = f_run[i0:j1].max(initial=0.0), f_clean[i0:j1].max(initial=0.0)
+    return float((fr - fc) / fc) if fc > 1.0 else 0.0
+
+
+def _rmse_change_deg(e_run: np.ndarray, e_clean: np.ndarray, i0: int, j1: int) -> float:
+    """Change [deg] of the tracking RMSE over ticks ``i0`` … ``j1`` − 1 from the clean run's
+    (errors ``e_run``, ``e_clean`` in [rad])."""
+    rr = math.sqrt(float(np.mean(e_run[i0:j1] ** 2))) if j1 > i0 else 0.0
+    rc = math.sqrt(float(np.mean(e_clean[i0:j1] ** 2))) if j1 > i0 else 0.0
+    return math.degrees(rr - rc)
 
 
 # -- running the matrix ----------------------------------------------------------------------

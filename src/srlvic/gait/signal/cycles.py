@@ -147,6 +147,32 @@ def loop(rec: GaitRecording, duration: float) -> GaitRecording:
     """
     if not (duration > 0 and math.isfinite(duration)):
         raise ValueError(f"duration = {duration!r}: must be a positive time [s]")
+    i0, i1, iw = _loop_ticks(rec)
+    dt = rec.dt
+    length = i1 - i0
+    jump, joint = seam_jump(_joint_angles(rec), i0, i1)
+    seg, advance = _blended_strides(rec, i0, i1, iw)
+    n_out = math.ceil(duration / dt - 1e-9) + 1  # last sample at or just after `duration`
+    period = length * dt
+    t0 = i0 * dt
+    return _rebuild(
+        rec,
+        _repeated(seg, advance, length, n_out),
+        np.asarray(dt * np.arange(n_out), dtype=float),
+        heel_strikes=_repeated_events(rec.heel_strikes, t0, period, dt, duration),
+        srl_side_heel_strikes=_repeated_events(rec.srl_side_heel_strikes, t0, period, dt, duration),
+        notes=(
+            *rec.notes,
+            f"looped: {rec.heel_strikes.shape[0] - 1} stride(s) of {period:.3f} s repeated to "
+            f"{duration:g} s (seam jump {jump:.1f}° ({joint}), blended)",
+        ),
+    )
+
+
+def _loop_ticks(rec: GaitRecording) -> tuple[int, int, int]:
+    """Sample indices ``(i0, i1, iw)`` of the healthy leg's first and last heel strike and of the
+    last stride's start (``i0`` with a single stride); ``ValueError`` if there is nothing to
+    loop."""
     hs = rec.heel_strikes
     if hs.shape[0] < 2:
         raise ValueError(
@@ -154,39 +180,63 @@ def loop(rec: GaitRecording, duration: float) -> GaitRecording:
             f"found {hs.shape[0]}"
         )
     dt = rec.dt
-    n = rec.n
     i0 = int(np.rint(hs[0] / dt))
-    i1 = min(int(np.rint(hs[-1] / dt)), n - 1)
+    i1 = min(int(np.rint(hs[-1] / dt)), rec.n - 1)
     iw = int(np.rint(hs[-2] / dt)) if hs.shape[0] >= 3 else i0
-    length = i1 - i0
-    if length < 2:
+    if i1 - i0 < 2:
         raise ValueError(f"{rec.provenance.source}: strides too short to loop")
-    tw = (i1 - iw) * dt
-    tau = (np.arange(iw, i1 + 1) - iw) / (i1 - iw)
-    ch = _channels(rec)
+    return i0, i1, iw
+
+
+def _joint_angles(rec: GaitRecording) -> dict[str, Array]:
+    """Hip and knee angles [rad] of the recorded legs, by name (``left hip`` …)."""
     side = rec.healthy_side
     other = "right" if side == "left" else "left"
     angles = {f"{side} hip": rec.healthy.hip, f"{side} knee": rec.healthy.knee}
     if rec.srl_side is not None:
         angles |= {f"{other} hip": rec.srl_side.hip, f"{other} knee": rec.srl_side.knee}
-    jump, joint = seam_jump(angles, i0, i1)
+    return angles
+
+
+def _blended_strides(
+    rec: GaitRecording, i0: int, i1: int, iw: int
+) -> tuple[dict[str, Triple], float]:
+    """Every channel over samples ``i0`` … ``i1`` − 1, its last stride (from ``iw``) blended
+    into the first; and how far [m] the forward position advances per loop (0 on a treadmill,
+    where ``p.x`` is made periodic too)."""
+    dt = rec.dt
+    tw = (i1 - iw) * dt
+    tau = (np.arange(iw, i1 + 1) - iw) / (i1 - iw)
     seg: dict[str, Triple] = {}
     advance = 0.0
-    for name, (q, qd, qdd) in ch.items():
+    for name, (q, qd, qdd) in _channels(rec).items():
         q, qd, qdd = q.copy(), qd.copy(), qdd.copy()
         dq = q[i0] - q[i1]
         if name == "p.x" and not rec.treadmill:
             advance = float(q[i1] - q[i0])
             dq = 0.0
-        a3, a4, a5 = _quintic(dq, qd[i0] - qd[i1], qdd[i0] - qdd[i1], tw)
-        c = a3 * tau**3 + a4 * tau**4 + a5 * tau**5
-        c1 = (3 * a3 * tau**2 + 4 * a4 * tau**3 + 5 * a5 * tau**4) / tw
-        c2 = (6 * a3 * tau + 12 * a4 * tau**2 + 20 * a5 * tau**3) / tw**2
+        c, c1, c2 = _seam_correction(dq, qd[i0] - qd[i1], qdd[i0] - qdd[i1], tau, tw)
         q[iw : i1 + 1] += c
         qd[iw : i1 + 1] += c1
         qdd[iw : i1 + 1] += c2
         seg[name] = (q[i0:i1], qd[i0:i1], qdd[i0:i1])
-    n_out = math.ceil(duration / dt - 1e-9) + 1  # last sample at or just after `duration`
+    return seg, advance
+
+
+def _seam_correction(dq: float, dqd: float, dqdd: float, tau: Array, tw: float) -> Triple:
+    """The quintic correction ``c``, ``c'`` [/s], ``c''`` [/s²] at phases ``tau`` of the last
+    stride (``tw`` [s] long) that cancels the seam's mismatch of value ``dq``, rate ``dqd`` [/s]
+    and acceleration ``dqdd`` [/s²]."""
+    a3, a4, a5 = _quintic(dq, dqd, dqdd, tw)
+    c = a3 * tau**3 + a4 * tau**4 + a5 * tau**5
+    c1 = (3 * a3 * tau**2 + 4 * a4 * tau**3 + 5 * a5 * tau**4) / tw
+    c2 = (6 * a3 * tau + 12 * a4 * tau**2 + 20 * a5 * tau**3) / tw**2
+    return c, c1, c2
+
+
+def _repeated(seg: dict[str, Triple], advance: float, length: int, n_out: int) -> dict[str, Triple]:
+    """``n_out`` samples of the ``length`` samples of strides repeated; the torso's horizontal
+    position starts at 0, forward advancing by ``advance`` [m] per repetition."""
     j = np.arange(n_out)
     idx = j % length
     k = j // length
@@ -198,27 +248,16 @@ def loop(rec: GaitRecording, duration: float) -> GaitRecording:
         elif name == "p.y":
             qq = qq - q[0]
         out[name] = (qq, qd[idx], qdd[idx])
-    period = length * dt
-    t0 = i0 * dt
+    return out
+
+
+def _repeated_events(e: Array, t0: float, period: float, dt: float, duration: float) -> Array:
+    """Event times ``e`` [s] within the strides (from ``t0`` [s], ``period`` [s] long, samples
+    ``dt`` [s] apart) on the looped time axis, repeated up to ``duration`` [s]."""
     reps = np.arange(math.ceil(duration / period) + 1)
-
-    def ev(e: Array) -> Array:
-        base = e[(e >= t0 - 0.5 * dt) & (e < t0 + period - 0.5 * dt)] - t0
-        allv = (reps[:, None] * period + base[None, :]).ravel()
-        return np.sort(allv[allv <= duration + 1e-9])
-
-    return _rebuild(
-        rec,
-        out,
-        np.asarray(dt * j, dtype=float),
-        heel_strikes=ev(rec.heel_strikes),
-        srl_side_heel_strikes=ev(rec.srl_side_heel_strikes),
-        notes=(
-            *rec.notes,
-            f"looped: {hs.shape[0] - 1} stride(s) of {period:.3f} s repeated to {duration:g} s "
-            f"(seam jump {jump:.1f}° ({joint}), blended)",
-        ),
-    )
+    base = e[(e >= t0 - 0.5 * dt) & (e < t0 + period - 0.5 * dt)] - t0
+    allv = (reps[:, None] * period + base[None, :]).ravel()
+    return np.sort(allv[allv <= duration + 1e-9])
 
 
 def resample(rec: GaitRecording, dt: float) -> GaitRecording:
