@@ -11,6 +11,11 @@ from srlvic.cli.common import user_errors
 
 if TYPE_CHECKING:
     import numpy as np
+    from rich.console import Console
+    from rich.table import Table
+
+    from srlvic.gait.io.load import LoadOptions
+    from srlvic.gait.reference.clme import CLMECalibration
 
 gait_app = typer.Typer(
     help="Gait recordings: show what a file holds, compare reference estimators.",
@@ -141,30 +146,50 @@ def show(
     ] = None,
 ) -> None:
     """Print what a gait file holds (signals, duration, rate, strides, speed, torso method)."""
-    import numpy as np
     from rich.console import Console
-    from rich.table import Table
 
-    from srlvic.gait.io.load import LoadOptions
-
-    opts = LoadOptions.model_validate(
-        {
-            "healthy_side": healthy_side,
-            "start": start,
-            "end": end,
-            "speed": speed,
-            "leg_length": leg_length,
-            "rate": rate,
-            "cycle": cycle,
-            "stride_time": stride_time,
-        }
+    opts = _load_options(
+        healthy_side=healthy_side,
+        start=start,
+        end=end,
+        speed=speed,
+        leg_length=leg_length,
+        rate=rate,
+        cycle=cycle,
+        stride_time=stride_time,
     )
     rec = _load(file, fmt, column_map(column, columns_file, preset), align_offset, opts)
     con = Console()
+    _print_provenance(con, rec)
+    con.print(_info_table(rec))
+    con.print(_signal_table(rec))
+    for note in rec.notes:
+        con.print(f"note: {note}")
+    if figure is not None:
+        save_figure(rec, figure)
+        con.print(f"figure: {figure}")
+
+
+def _load_options(**fields: Any) -> LoadOptions:
+    """The command's load options validated as ``LoadOptions`` (keys in the order given)."""
+    from srlvic.gait.io.load import LoadOptions
+
+    return LoadOptions.model_validate(fields)
+
+
+def _print_provenance(con: Console, rec: Any) -> None:
+    """The recording's source and subject in bold, then its citation and license if known."""
     p = rec.provenance
     con.print(f"[bold]{p.source}[/bold]" + (f" — {p.subject}" if p.subject else ""))
     if p.citation:
         con.print(f"source: {p.citation}" + (f" ({p.license})" if p.license else ""))
+
+
+def _info_table(rec: Any) -> Table:
+    """Duration, legs, strides, heel strikes, speed and torso of a recording (no header)."""
+    import numpy as np
+    from rich.table import Table
+
     info = Table(show_header=False, box=None)
     info.add_row("duration", f"{rec.duration:.3f} s, {rec.n} samples at {rec.rate:.1f} Hz")
     info.add_row(
@@ -184,7 +209,15 @@ def show(
     info.add_row("torso", rec.torso.method)
     z = rec.torso.p[:, 2]
     info.add_row("torso height", f"{z.mean():.3f} m, {100 * np.ptp(z):.1f} cm peak-to-peak")
-    con.print(info)
+    return info
+
+
+def _signal_table(rec: Any) -> Table:
+    """Range (min … max, degrees) of each leg's hip and knee and of the torso pitch."""
+    import numpy as np
+    from rich.table import Table
+    from scipy.spatial.transform import Rotation
+
     tab = Table(title="signals (deg)")
     tab.add_column("signal")
     tab.add_column("min … max")
@@ -194,16 +227,9 @@ def show(
         other = "right" if rec.healthy_side == "left" else "left"
         tab.add_row(f"hip ({other})", _stats(rec.srl_side.hip))
         tab.add_row(f"knee ({other})", _stats(rec.srl_side.knee))
-    from scipy.spatial.transform import Rotation
-
     pitch = np.asarray(Rotation.from_quat(rec.torso.quat).as_euler("ZYX"))[:, 1]
     tab.add_row("torso pitch", _stats(pitch))
-    con.print(tab)
-    for note in rec.notes:
-        con.print(f"note: {note}")
-    if figure is not None:
-        save_figure(rec, figure)
-        con.print(f"figure: {figure}")
+    return tab
 
 
 def save_figure(rec: Any, path: Path) -> None:
@@ -326,22 +352,16 @@ def calibrate(
     """Fit a reference calibration (CLME or phase) on recordings with both legs; print and save it."""
     from rich.console import Console
 
-    from srlvic.gait.reference.calibrate import KINDS, fit_calibration
-    from srlvic.gait.reference.estimators import save_calibration
+    from srlvic.gait.reference.calibrate import fit_calibration
 
-    if kind not in KINDS:
-        raise ValueError(f"--kind {kind!r}: must be one of {', '.join(KINDS)}")
-    from srlvic.gait.io.load import LoadOptions
-
-    opts = LoadOptions.model_validate(
-        {
-            "healthy_side": healthy_side,
-            "start": start,
-            "end": end,
-            "rate": rate,
-            "cycle": cycle,
-            "stride_time": stride_time,
-        }
+    _check_kind(kind)
+    opts = _load_options(
+        healthy_side=healthy_side,
+        start=start,
+        end=end,
+        rate=rate,
+        cycle=cycle,
+        stride_time=stride_time,
     )
     columns = column_map(column, columns_file, preset)
     recs = [_load(f, fmt, columns, align_offset, opts) for f in gait]
@@ -355,23 +375,48 @@ def calibrate(
         tool="srlvic calibrate",
     )
     con = Console()
-    con.print(f"[bold]{kind}[/bold] calibration on {len(recs)} recording(s): {cal.info['split']}")
+    _print_calibration(con, kind, len(recs), cal)
+    _save_calibration(con, cal, out)
+
+
+def _check_kind(kind: str) -> None:
+    """Raise ``ValueError`` unless ``kind`` is a calibration kind (``KINDS``)."""
+    from srlvic.gait.reference.calibrate import KINDS
+
+    if kind not in KINDS:
+        raise ValueError(f"--kind {kind!r}: must be one of {', '.join(KINDS)}")
+
+
+def _print_calibration(con: Console, kind: str, n_recs: int, cal: Any) -> None:
+    """The fit's split, its parameters (CLME's C and b, or the phase's timing) and fit report."""
     from srlvic.gait.reference.clme import CLMECalibration
 
+    con.print(f"[bold]{kind}[/bold] calibration on {n_recs} recording(s): {cal.info['split']}")
     if isinstance(cal, CLMECalibration):
-        from rich.table import Table
-
-        tab = Table(title="C (x̂_s = C x_h + b; rad, rad/s)")
-        for col in ("", "θ_hip", "θ_knee", "θ̇_hip", "θ̇_knee", "b"):
-            tab.add_column(col, justify="right")
-        names = ("θ_hip", "θ_knee", "θ̇_hip", "θ̇_knee")
-        for name, row, b in zip(names, cal.C, cal.bias, strict=True):
-            tab.add_row(name, *(f"{v:+.3f}" for v in row), f"{b:+.3f}")
-        con.print(tab)
+        con.print(_clme_table(cal))
     else:
         con.print(f"stride time {cal.stride_time:.3f} s, step phase {cal.step_phase:.3f}")
     if cal.report is not None:
         con.print(_score_table("fit report", {kind: cal.report}))
+
+
+def _clme_table(cal: CLMECalibration) -> Table:
+    """CLME's matrix C, one row per estimated signal, with the bias b as the last column."""
+    from rich.table import Table
+
+    tab = Table(title="C (x̂_s = C x_h + b; rad, rad/s)")
+    for col in ("", "θ_hip", "θ_knee", "θ̇_hip", "θ̇_knee", "b"):
+        tab.add_column(col, justify="right")
+    names = ("θ_hip", "θ_knee", "θ̇_hip", "θ̇_knee")
+    for name, row, b in zip(names, cal.C, cal.bias, strict=True):
+        tab.add_row(name, *(f"{v:+.3f}" for v in row), f"{b:+.3f}")
+    return tab
+
+
+def _save_calibration(con: Console, cal: Any, out: Path) -> None:
+    """Write the calibration JSON to ``out`` and say so."""
+    from srlvic.gait.reference.estimators import save_calibration
+
     save_calibration(cal, out)
     con.print(f"wrote {out}")
 
