@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -105,6 +106,20 @@ def test_fourier_helpers() -> None:
     np.testing.assert_allclose(
         fourier_eval(shift_series(c, 0.25), phi), fourier_eval(c, phi - 0.25), atol=1e-12
     )
+
+
+def test_phase_calibration_keeps_the_first_stride_when_strikes_fall_between_samples() -> None:
+    """Two strides at 60 Hz whose heel strikes fall between samples (as the OpenSim trial's,
+    taken from its force plate), 30 % held out: one stride is fitted. The first strike lies
+    before the fitted part's first sample, and the fit used to drop it and refuse the walk
+    ("no complete stride", seen on subject01_walk1_ik.mot)."""
+    full = normative_gait(duration=5.0, rate=60.0)
+    hs = full.heel_strikes[1:]  # 1.60, 3.20, 4.80 s: two strides, none on a sample
+    assert hs.size == 3 and np.all(np.abs(hs * 60.0 - np.rint(hs * 60.0)) > 1e-3)
+    rec = dataclasses.replace(full, heel_strikes=hs)
+    cal = fit_calibration([rec], kind="phase", holdout=0.3)
+    assert cal.report is not None
+    assert cal.stride_time == pytest.approx(full.stride_time, rel=1e-3)  # type: ignore[attr-defined]
 
 
 def test_phase_estimator_on_a_symmetric_walk() -> None:
