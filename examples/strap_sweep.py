@@ -5,7 +5,7 @@ The default hardware profile (`cubemars`) hangs the SRL on a 2 kg frame strapped
 script runs fixed high impedance and VIC on the bundled normative gait for each strap
 stiffness and prints, per value, the support (peak interaction force), the comfort measure of
 the paper (RMSJ of the force rise; HI/VIC > 1 means VIC is the smoother), the force ringing in
-the first 80 ms after touchdown and the foot's contacts per stride (above 1: the foot bounces).
+the first 80 ms after touchdown and the foot's bounces (extra touchdowns within a step; 0: none).
 Any other number of the configuration sweeps the same way (`srlvic config` lists them).
 
     python examples/strap_sweep.py [--duration S] [--stiffness K1 K2 ...]
@@ -32,12 +32,6 @@ def overrides(stiffness: float, duration: float) -> dict[str, Any]:
     }
 
 
-def contacts_per_stride(summary: dict[str, Any]) -> float:
-    """Ground contacts per counted step (a step is one contact; bounces add to it)."""
-    steps = summary["steps"]
-    return (steps + summary["bounces"]) / steps if steps else float("nan")
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=DURATION, help="walk per run [s]")
@@ -45,20 +39,20 @@ def main() -> int:
     args = parser.parse_args()
     print(
         f"{'strap [N/m]':>11} {'peak HI / VIC [N]':>18} {'RMSJ HI/VIC':>11}"
-        f" {'ringing HI / VIC [N]':>21} {'contacts/stride':>15}"
+        f" {'ringing HI / VIC [N]':>21} {'bounces HI / VIC':>16}"
     )
     for k in args.stiffness:
         try:
             cfg = load_config(None, overrides(k, args.duration))
-            s = run_controllers(cfg).summaries
+            results = run_controllers(cfg)
         except SrlvicError as exc:  # an out-of-range value: one line, naming the key
             parser.exit(2, f"strap_sweep: error: {exc}\n")
-        hi, vic = s["iic_high"], s["vic"]
+        hi, vic = results.summaries["iic_high"], results.summaries["vic"]
         print(
             f"{k:>11.0f} {hi['peak_force_N']['mean']:>8.1f} / {vic['peak_force_N']['mean']:<7.1f}"
             f" {hi['rmsj']['mean'] / vic['rmsj']['mean']:>11.2f}"
             f" {hi['ringing_N']['mean']:>9.2f} / {vic['ringing_N']['mean']:<9.2f}"
-            f" {contacts_per_stride(vic):>15.2f}"
+            f" {hi['bounces']:>7d} / {vic['bounces']:<7d}"
         )
     return 0
 

@@ -136,16 +136,14 @@ def _measure(
     doc["timer_overhead_ns"] = overhead
 
     _warm_up(sc, ctrls, n, seed)
-    closed, ticks, vic_log, log = _python_loops(sc, ctrls, n, seed, overhead, note)
-    compiled, log = _compiled_loops(sc, ctrls, n, seed, note, log)
-    closed.update(compiled)
+    closed, ticks, replay_log = _python_loops(sc, ctrls, n, seed, overhead, note)
+    closed.update(_compiled_loops(sc, ctrls, n, seed, note))
     doc["closed_loop"] = closed
     doc["tick"] = ticks
 
     note("plant step")
-    if vic_log is None:  # VIC could not be built: replay another controller's torques
-        vic_log = log
-    doc["plant"] = _plant(sc, np.ascontiguousarray(vic_log["tau"]), b, overhead)
+    doc["plant"] = _plant(sc, np.ascontiguousarray(replay_log["tau"]), b, overhead)
+    del replay_log
     if anchors:
         doc["anchors"] = _anchors(sc, cfg, n, b, note)
     if "vic" in ctrls:
@@ -206,10 +204,11 @@ def _python_loops(
     seed: int,
     overhead: float,
     note: Callable[[str], None],
-) -> tuple[dict[str, Any], dict[str, Any], Any, Any]:
+) -> tuple[dict[str, Any], dict[str, Any], Any]:
     """Each controller's Python closed loop of ``n`` ticks, then its ticks timed on that run's
-    stream (``overhead``: the timer's [ns]): ``(closed-loop figures, tick latencies, VIC's log or
-    None, the last log)``."""
+    stream (``overhead``: the timer's [ns]): ``(closed-loop figures, tick latencies, the log
+    whose torques the plant step replays)`` — VIC's, or if VIC could not be built the last
+    controller's."""
     closed: dict[str, Any] = {}
     ticks: dict[str, Any] = {}
     vic_log = None
@@ -228,7 +227,7 @@ def _python_loops(
             stride = float(sc.meta.get("stride_time_s", float("nan")))
             ticks["vic_contact"] = _contact_ticks(c, meas, ref, stride, overhead)
         del meas, ref
-    return closed, ticks, vic_log, log
+    return closed, ticks, vic_log if vic_log is not None else log
 
 
 def _tick_figures(c: Any, meas: Array, ref: Array, overhead: float) -> dict[str, Any]:
@@ -256,11 +255,10 @@ def _contact_ticks(
 
 
 def _compiled_loops(
-    sc: Any, ctrls: dict[str, Any], n: int, seed: int, note: Callable[[str], None], log: Any
-) -> tuple[dict[str, Any], Any]:
+    sc: Any, ctrls: dict[str, Any], n: int, seed: int, note: Callable[[str], None]
+) -> dict[str, Any]:
     """The compiled closed loop of each VIC variant (``n`` ticks, after a warm-up run):
-    ``({"<name>_compiled": figures}, the last log)`` (``log``: the last log so far, returned if
-    no variant runs)."""
+    ``{"<name>_compiled": figures}``."""
     closed: dict[str, Any] = {}
     for name in [k for k in ("vic", "vic_rule", "vic_network") if k in ctrls]:
         c = ctrls[name]
@@ -272,7 +270,7 @@ def _compiled_loops(
             **_closed_figures(log, n, sc.dt, wall, cpu_s),
             "loop": log.meta["loop"],
         }
-    return closed, log
+    return closed
 
 
 def _plant(sc: Any, taus: Array, b: Budget, overhead: float) -> dict[str, Any]:

@@ -27,18 +27,15 @@ import types
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import Any, NamedTuple
 
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from srlvic.control.hybrid import CONTROLLER_KINDS
 from srlvic.errors import ConfigError, read_text_file
-from srlvic.experiment.config import merge_dicts
+from srlvic.experiment.config import Config, config_from_dict, merge_dicts
 from srlvic.gait.config import GaitConfig
 from srlvic.parameters import Params, one_line
-
-if TYPE_CHECKING:
-    from srlvic.experiment.config import Config
 
 HASH_LENGTH = 16
 """Hex digits of a run's hash."""
@@ -335,8 +332,6 @@ def _unwrap(annotation: Any) -> Any:
 
 def check_key(dotted: str) -> None:
     """Raise ``ValueError`` unless ``dotted`` names a configuration key (``section.key...``)."""
-    from srlvic.experiment.config import Config
-
     cls: Any = Config
     walked: list[str] = []
     for part in dotted.split("."):
@@ -531,8 +526,6 @@ def study_from_dict(
     text: str | None = None,
 ) -> StudyPlan:
     """Validate and expand a study given as a dictionary (relative paths from ``folder``)."""
-    from srlvic.experiment.config import Config
-
     spec = _validate_study(data)
     res = _Resolver(spec, Path(folder).resolve())
     defaults = Config().to_dict()
@@ -710,16 +703,11 @@ def _variation(
 
 def _run_config(runs: _Runs, merged: dict[str, Any], seed: int, kind: str, where: str) -> Config:
     """The validated configuration of one run: defaults, the point's overrides, seed, controller."""
-    from srlvic.experiment.config import Config
-
     sim: dict[str, Any] = {"controllers": [kind], "seed": seed}
     if runs.duration is not None:
         sim["duration"] = runs.duration
     full = merge(merge(runs.defaults, merged), {"simulation": sim})
-    try:
-        return Config.model_validate(full)
-    except ValidationError as exc:
-        raise ConfigError(f"{where}{one_line(exc)}") from None
+    return config_from_dict(full, where.removesuffix(": "))
 
 
 def variation_label(variation: dict[str, Any]) -> str:

@@ -323,10 +323,8 @@ def _setup_run(
 def _fill_faults(sig: np.ndarray) -> np.ndarray:
     """Carry the last reading forward over fault ticks (rows with no reading; zeros at the
     start), in place; return ``sig``."""
-    ok = np.all(np.isfinite(sig), axis=1)
-    if not np.all(ok):
-        for i in np.flatnonzero(~ok):
-            sig[i] = sig[i - 1] if i > 0 else 0.0
+    for i in np.flatnonzero(~np.all(np.isfinite(sig), axis=1)):
+        sig[i] = sig[i - 1] if i > 0 else 0.0
     return sig
 
 

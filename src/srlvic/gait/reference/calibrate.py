@@ -92,13 +92,6 @@ def _fit(
             hs = r.heel_strikes[
                 (r.heel_strikes >= t0 - r.dt - 1e-9) & (r.heel_strikes <= t1 + r.dt + 1e-9)
             ]
-            if hs.size < 2:  # (normalised_cycles would blame the whole walk)
-                raise ValueError(
-                    f"{r.provenance.source}: no complete stride of the healthy leg in the part "
-                    f"fitted ({max(r.heel_strikes.size - 1, 0)} strides in the walk, the last "
-                    "ones held out for the report): hold out fewer (holdout, --holdout) or give "
-                    "a longer walk"
-                )
             sub = replace(r, heel_strikes=hs)
             h, s = normalised_cycles(sub)
             assert s is not None
