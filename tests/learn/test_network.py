@@ -12,7 +12,7 @@ import pytest
 from srlvic.control.hybrid import ControllerParams
 from srlvic.control.phase import PhaseRuleParams
 from srlvic.control.types import Measurement, Phase, Reference
-from srlvic.errors import ModelFileError
+from srlvic.errors import ConfigError, ModelFileError
 from srlvic.learn.features import FeatureExtractor, FeatureLayout
 from srlvic.learn.network import (
     MLP,
@@ -193,6 +193,22 @@ def test_make_phase_source_selects_the_network(model_file: Path) -> None:
     bad = ControllerParams(phase_source="network", network=str(model_file) + ".missing")
     with pytest.raises(ModelFileError, match="no such model file"):
         make_phase_source(bad, "vic")
+
+
+@pytest.mark.parametrize(("period", "ticks"), [(None, 1), (0.001, 1), (0.01, 10), (0.1, 100)])
+def test_network_period_in_control_ticks(
+    model_file: Path, period: float | None, ticks: int
+) -> None:
+    p = ControllerParams(phase_source="network", network=str(model_file), network_period=period)
+    src = make_phase_source(p, "vic")
+    assert isinstance(src, NetworkPhaseSource) and src.period == ticks
+
+
+@pytest.mark.parametrize("period", [0.0105, 0.0005])
+def test_network_period_off_the_control_grid_is_refused(model_file: Path, period: float) -> None:
+    p = ControllerParams(phase_source="network", network=str(model_file), network_period=period)
+    with pytest.raises(ConfigError, match=r"controller\.network_period = .* whole number"):
+        make_phase_source(p, "vic")
 
 
 def test_network_in_the_control_loop(contact_cfg, model_file: Path) -> None:  # type: ignore[no-untyped-def]

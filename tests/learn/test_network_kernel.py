@@ -241,3 +241,59 @@ def test_kernel_does_not_allocate(model_file: Path) -> None:
         if not was_on:
             _nrt_python.memsys_disable_stats()
     assert counts[0] == counts[1], counts
+
+
+def _labels(src: NetworkPhaseSource, rows: np.ndarray, reset_at: tuple[int, ...] = ()) -> list[int]:
+    meas, ref = Measurement(), Reference()
+    out = []
+    for i, row in enumerate(rows.tolist()):
+        if i in reset_at:
+            src.reset()
+        meas.f_foot = row[0]
+        ref.q_d[:] = row[1:3]
+        ref.v_d[:] = row[3:5]
+        meas.q_s[:] = row[5:7]
+        meas.v_s[:] = row[7:9]
+        out.append(int(src.update(meas, ref, 1e-3)))
+    return out
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize(("period", "min_dwell"), [(10, 0), (7, 0), (10, 2)])
+def test_a_slower_classifier_answers_every_period_and_holds(
+    layout: FeatureLayout, backend: str, period: int, min_dwell: int
+) -> None:
+    """Every ``period`` ticks from a reset the network gives the label the every-tick network
+    gives on the same features (they are pushed at every tick); in between it holds it. The
+    dwell filter counts classifications: the held labels are ``dwell_filter`` of the every-tick
+    labels sampled at the classification ticks."""
+    model = dataclasses.replace(random_model(layout, seed=3), min_dwell=0)
+    rows = _random_stream(5000, seed=6)
+    reset = 2345  # not a multiple of the period: the count restarts at the reset
+    every = _labels(NetworkPhaseSource(model, backend=backend), rows, (reset,))
+    slow_model = dataclasses.replace(model, min_dwell=min_dwell)
+    slow = _labels(NetworkPhaseSource(slow_model, backend=backend, period=period), rows, (reset,))
+    expected: list[int] = []
+    for lo, hi in ((0, reset), (reset, len(rows))):
+        answers = np.array(every[lo:hi:period])
+        if min_dwell:
+            answers = dwell_filter(answers, min_dwell)
+        expected += np.repeat(answers, period)[: hi - lo].tolist()
+    assert slow == expected
+    assert len(set(slow)) >= 2 and slow != every
+
+
+def test_a_slower_classifier_is_the_same_on_both_backends(layout: FeatureLayout) -> None:
+    model = dataclasses.replace(random_model(layout, seed=12), min_dwell=1)
+    rows = _random_stream(3000, seed=2)
+    a = _labels(NetworkPhaseSource(model, backend="numba", period=10), rows, (1001,))
+    b = _labels(NetworkPhaseSource(model, backend="numpy", period=10), rows, (1001,))
+    assert a == b
+
+
+@pytest.mark.parametrize("period", [0, -1, 2.5, True])
+def test_a_period_that_is_not_a_whole_number_of_ticks_is_refused(
+    layout: FeatureLayout, period: object
+) -> None:
+    with pytest.raises(ValueError, match="period"):
+        NetworkPhaseSource(random_model(layout), period=period)  # type: ignore[arg-type]

@@ -111,6 +111,17 @@ def test_compiled_equals_python_variants(changes):
 
 
 @pytest.mark.parametrize("profile", ["ideal", "cubemars"])
+def test_compiled_equals_python_with_a_100_hz_classifier(profile):
+    p = prepared(profile, noise=False)
+    c = controller(p, "vic", "network", network_period=0.01)
+    ref = simulate(p.scenario, c, n_ticks=TICKS, loop="python")
+    assert_same(ref, simulate(p.scenario, c, n_ticks=TICKS, loop="compiled"))
+    # the label changes only on the classifier's ticks (every 10th from the start)
+    changed = np.flatnonzero(np.diff(ref["phase"])) + 1
+    assert changed.size > 0 and np.all(changed % 10 == 0)
+
+
+@pytest.mark.parametrize("profile", ["ideal", "cubemars"])
 def test_same_random_streams_with_noise_delay_and_dropout(profile):
     p = prepared(profile, noise=True)
     sc = dataclasses.replace(

@@ -7,6 +7,8 @@ import math
 import numba
 import numpy as np
 
+from srlvic import _numba_cache  # noqa: F401  (before any kernel is decorated: the cache stamp)
+
 
 @numba.njit(cache=True, inline="always")  # type: ignore[misc]
 def all_finite(

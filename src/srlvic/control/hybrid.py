@@ -75,6 +75,10 @@ class ControllerParams(Params):
     ``srlvic train`` on this design) or the rule on force and time."""
     network: str | None = None
     """Network model file for ``phase_source = "network"`` (``None``: the bundled default)."""
+    network_period: float | None = Field(None, gt=0.0)
+    """How often the network classifies [s], a whole number of control periods (``None``: at
+    every control tick, the default; 0.01: a 100 Hz classifier, the rate the schedule's
+    ``x_unit`` = 10 ms reads; docs/control.md). The label is held in between."""
     torso_feedback: bool = True
     """Include the torso term ``M_bsᵀ q̈_b + C_sb q̇_b`` (switch off for ablation)."""
     schedule: ScheduleParams = Field(default_factory=ScheduleParams)

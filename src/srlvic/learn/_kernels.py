@@ -24,6 +24,8 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
+from srlvic import _numba_cache  # noqa: F401  (before any kernel is decorated: the cache stamp)
+
 Array = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 
@@ -58,6 +60,10 @@ M_OFF_X = 11
 """Offset of the feature vector in ``buf``."""
 M_OFF_RATE = 12
 """Offset of ``1 / (rate_ticks · dt)`` in ``buf``."""
+M_PERIOD = 13
+"""Classify every this many ticks (1: every tick); the label is held in between."""
+M_TICK = 14
+"""State: ticks since the last classification (0: classify at this tick)."""
 M_LAYER0 = 16
 """First layer record: ``n_in, n_out, offset of W (in, out), offset of b, offset of h``."""
 LAYER_REC = 5
@@ -70,10 +76,11 @@ def pack(
     rate_ticks: int,
     dt: float,
     min_dwell: int,
+    period: int = 1,
 ) -> tuple[Array, IntArray]:
     """``buf`` and ``meta`` for :func:`network_tick` from the folded layers ``(W (out, in), b)``
-    of :class:`~srlvic.learn.network.MLP` and the feature layout; state as after
-    :func:`reset`."""
+    of :class:`~srlvic.learn.network.MLP`, the feature layout and the classification ``period``
+    [ticks]; state as after :func:`reset`."""
     n_ring = max(max(lags), rate_ticks) + 1
     n_x = N_BASE + len(lags)
     n_layers = len(layers)
@@ -85,6 +92,7 @@ def pack(
     meta[M_RATE_K] = rate_ticks
     meta[M_N_LAGS] = len(lags)
     meta[M_MIN_DWELL] = max(0, int(min_dwell))
+    meta[M_PERIOD] = max(1, int(period))
     meta[off_lags:] = np.asarray(lags, dtype=np.int64)
     size = 1 + n_ring + n_x + sum(W.size + 2 * W.shape[0] for W, _ in layers)
     buf = np.zeros(size)
@@ -131,6 +139,7 @@ def reset(buf: Array, meta: IntArray) -> None:
     meta[M_CUR] = 0
     meta[M_CAND] = -1
     meta[M_COUNT] = 0
+    meta[M_TICK] = 0
 
 
 def views(buf: Array, meta: IntArray) -> tuple[Array, Array]:
@@ -168,9 +177,10 @@ def _dense(W: Array, b: Array, x: Array, h: Array, activation: int) -> None:
 def network_tick(
     buf: Array, meta: IntArray, q_d: Array, v_d: Array, q_s: Array, v_s: Array, f: float
 ) -> int:
-    """One tick: push the measurements into the ring buffer and the feature vector, run the
-    layers, pick the label (ties to the lower class, as the NumPy path) and apply the dwell
-    filter; returns the label (0 SW, 1 CM, 2 ST)."""
+    """One tick: push the measurements into the ring buffer and the feature vector; on a
+    classification tick (every ``meta[M_PERIOD]`` ticks from the reset) run the layers, pick the
+    label (ties to the lower class, as the NumPy path) and apply the dwell filter (which counts
+    classifications); returns the label (0 SW, 1 CM, 2 ST), held between classifications."""
     # features (FeatureExtractor.push)
     n = meta[M_RING_N]
     p = meta[M_POS] + 1
@@ -196,6 +206,13 @@ def network_tick(
         if k < 0:
             k += n
         buf[ox + N_BASE + j] = buf[o_r + k]
+    # classification period: hold the label in between
+    per = meta[M_PERIOD]
+    if per > 1:
+        t = meta[M_TICK]
+        meta[M_TICK] = t + 1 if t + 1 < per else 0
+        if t != 0:
+            return meta[M_CUR]
     # forward pass (MLP.logits_into), one layer after the other
     n_layers = meta[M_LAYERS]
     relu = meta[M_RELU] == 1
@@ -237,6 +254,8 @@ def network_tick(
                 meta[M_CAND] = -1
                 meta[M_COUNT] = 0
         lab = meta[M_CUR]
+    else:
+        meta[M_CUR] = lab
     return lab
 
 

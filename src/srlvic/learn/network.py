@@ -93,6 +93,23 @@ def default_model_path() -> Path:
     return Path(str(resources.files("srlvic") / "data" / DEFAULT_MODEL))
 
 
+def model_path(path: str | Path | None) -> Path:
+    """The model file ``path`` names (``None``: the shipped default).
+
+    Raises:
+        ModelFileError: ``None`` and the default model is not installed.
+    """
+    if path is not None:
+        return Path(path)
+    p = default_model_path()
+    if not p.exists():
+        raise ModelFileError(
+            f"{p}: the default RSG-IPGN model is not installed (train one with "
+            "`srlvic train` and set controller.network to its path)"
+        )
+    return p
+
+
 def save_model(path: str | Path, model: ModelFile) -> Path:
     """Write ``model`` to ``path`` (``.npz``), atomically (temporary file renamed)."""
     path = Path(path)
@@ -410,7 +427,11 @@ class NetworkPhaseSource:
 
     Each :meth:`update` pushes the tick's measurements into the feature ring buffer, runs the
     MLP and takes the most likely class; with ``min_dwell = m > 0`` a new label replaces the
-    current one only once the network has answered it on ``m + 1`` consecutive ticks.
+    current one only once the network has answered it on ``m + 1`` consecutive classifications.
+
+    ``period``: classify every ``period`` control ticks, counted from :meth:`reset` (1, the
+    default: every tick; 10 at 1 kHz: a 100 Hz classifier). The features are pushed at every
+    tick; between classifications the last label is held.
 
     ``backend``: ``"numba"`` (default) runs the tick as one compiled kernel
     (:func:`srlvic.learn._kernels.network_tick`); ``"numpy"`` runs the reference path
@@ -420,9 +441,14 @@ class NetworkPhaseSource:
     tick's features and logits of whichever backend runs.
     """
 
-    def __init__(self, model: ModelFile, path: Path | None = None, backend: str = "numba") -> None:
+    def __init__(
+        self, model: ModelFile, path: Path | None = None, backend: str = "numba", period: int = 1
+    ) -> None:
         if backend not in BACKENDS:
             raise ValueError(f"backend {backend!r}: expected one of {BACKENDS}")
+        if isinstance(period, bool) or not isinstance(period, int) or period < 1:
+            raise ValueError(f"period {period!r}: expected a whole number of ticks >= 1")
+        self.period = period
         self.model = model
         self.path = path
         self.backend = backend
@@ -440,6 +466,7 @@ class NetworkPhaseSource:
             model.layout.rate_ticks,
             model.layout.dt,
             self.min_dwell,
+            period,
         )
         self._x, self._logits = _kernels.views(self._buf, self._meta)
         if self._compiled:  # compile or load from the cache now, not at the first tick of a run
@@ -453,23 +480,16 @@ class NetworkPhaseSource:
         path: str | Path | None = None,
         phase_rule: PhaseRuleParams | None = None,
         backend: str = "numba",
+        period: int = 1,
     ) -> NetworkPhaseSource:
         """Load a model file (``None``: the model shipped with srlvic).
 
         ``phase_rule``: the controller's phase-rule thresholds; a warning is given when the model
         was trained on labels from other thresholds (retrain with ``srlvic train``).
-        ``backend``: see :class:`NetworkPhaseSource`.
+        ``backend``, ``period``: see :class:`NetworkPhaseSource`.
         """
-        if path is None:
-            p = default_model_path()
-            if not p.exists():
-                raise ModelFileError(
-                    f"{p}: the default RSG-IPGN model is not installed (train one with "
-                    "`srlvic train` and set controller.network to its path)"
-                )
-        else:
-            p = Path(path)
-        return cls.from_model(load_model(p), p, phase_rule, backend)
+        p = model_path(path)
+        return cls.from_model(load_model(p), p, phase_rule, backend, period)
 
     @classmethod
     def from_model(
@@ -478,6 +498,7 @@ class NetworkPhaseSource:
         path: Path | None = None,
         phase_rule: PhaseRuleParams | None = None,
         backend: str = "numba",
+        period: int = 1,
     ) -> NetworkPhaseSource:
         """A source of a model already read (:func:`load_model`) from ``path``; see :meth:`load`."""
         if phase_rule is not None:
@@ -488,7 +509,7 @@ class NetworkPhaseSource:
                     f"controller's is {phase_rule.to_dict()} (retrain with `srlvic train`)",
                     stacklevel=3,
                 )
-        return cls(model, path, backend)
+        return cls(model, path, backend, period)
 
     def kernel_arrays(self) -> tuple[Array, npt.NDArray[np.int64]]:
         """Fresh copies of the compiled tick's ``buf`` and ``meta`` (weights, ring buffer, dwell
@@ -517,6 +538,7 @@ class NetworkPhaseSource:
         self._cur = 0
         self._cand = -1
         self._count = 0
+        self._tick = 0
         self.phase = Phase.SW
 
     def update(self, meas: Measurement, ref: Reference, dt: float) -> Phase:
@@ -542,6 +564,11 @@ class NetworkPhaseSource:
             qd.item(1) - q.item(1),
             vd.item(1) - v.item(1),
         )
+        if self.period > 1:
+            t = self._tick
+            self._tick = t + 1 if t + 1 < self.period else 0
+            if t != 0:
+                return self._cur
         z = self.mlp.logits_into(x)
         z0, z1, z2 = z.item(0), z.item(1), z.item(2)
         lab = 0 if (z0 >= z1 and z0 >= z2) else (1 if z1 >= z2 else 2)
@@ -550,6 +577,8 @@ class NetworkPhaseSource:
                 lab, self._cur, self._cand, self._count, self.min_dwell
             )
             lab = self._cur
+        else:
+            self._cur = lab
         return lab
 
 
@@ -565,6 +594,7 @@ __all__ = [
     "default_model_path",
     "dwell_filter",
     "load_model",
+    "model_path",
     "network_tick",
     "save_model",
 ]

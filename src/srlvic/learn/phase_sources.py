@@ -2,11 +2,19 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from srlvic.control.hybrid import ControllerParams
 from srlvic.control.phase import PhaseSource, RulePhaseSource
-from srlvic.learn.network import ModelFile, NetworkPhaseSource, default_model_path
+from srlvic.errors import ConfigError
+from srlvic.learn.network import (
+    ModelFile,
+    NetworkPhaseSource,
+    default_model_path,
+    load_model,
+    model_path,
+)
 
 
 def uses_network(params: ControllerParams, kind: str) -> bool:
@@ -25,10 +33,31 @@ def make_phase_source(
     """
     if not uses_network(params, kind):
         return RulePhaseSource(params.phase_rule)
-    if model is not None:
+    if model is None:
+        path = model_path(params.network)
+        model = load_model(path)
+    else:
         path = Path(params.network) if params.network is not None else default_model_path()
-        return NetworkPhaseSource.from_model(model, path, params.phase_rule)
-    return NetworkPhaseSource.load(params.network, params.phase_rule)
+    period = network_period_ticks(params.network_period, model.layout.dt)
+    return NetworkPhaseSource.from_model(model, path, params.phase_rule, period=period)
 
 
-__all__ = ["make_phase_source", "uses_network"]
+def network_period_ticks(period: float | None, dt: float) -> int:
+    """``controller.network_period`` [s] in ticks of the network's control period ``dt`` [s]
+    (``None``: 1, every tick).
+
+    Raises:
+        ConfigError: the period is not a whole number of control periods.
+    """
+    if period is None:
+        return 1
+    n = round(period / dt)
+    if n < 1 or not math.isclose(n * dt, period, rel_tol=1e-9, abs_tol=1e-12):
+        raise ConfigError(
+            f"controller.network_period = {period:g} s: expected a whole number of control "
+            f"periods ({dt:g} s)"
+        )
+    return n
+
+
+__all__ = ["make_phase_source", "network_period_ticks", "uses_network"]

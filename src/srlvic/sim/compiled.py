@@ -30,11 +30,9 @@ elsewhere recompiles the loop instead of loading a stale one.
 
 from __future__ import annotations
 
-import hashlib
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numba
@@ -42,6 +40,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import prange
 
+from srlvic import _numba_cache  # first: the cache stamp of every compiled source
 from srlvic.control import compiled as cc
 from srlvic.errors import ConfigError
 from srlvic.learn.network import NetworkPhaseSource, network_tick
@@ -99,22 +98,8 @@ CHUNK = 4096
 
 
 def _fingerprint() -> int:
-    """Hash of the sources compiled into the loop (the loop's own file is numba's stamp)."""
-    here = Path(__file__).resolve().parent
-    root = here.parent
-    files = (
-        root / "control" / "compiled.py", root / "control" / "guard.py",
-        root / "control" / "schedule.py", root / "control" / "_kernels.py",
-        root / "learn" / "_kernels.py", root / "model" / "closed_form.py",
-        here / "kernel.py", here / "hardware_kernel.py", here / "sensors.py",
-    )  # fmt: skip
-    h = hashlib.sha256()
-    for f in files:
-        try:
-            h.update(f.read_bytes())
-        except OSError:
-            h.update(f.name.encode())
-    return int.from_bytes(h.digest()[:7], "little") + 1
+    """A number from the hash of srlvic's compiled sources (:mod:`srlvic._numba_cache`)."""
+    return int(_numba_cache.sources_hash()[:14], 16) + 1
 
 
 FINGERPRINT = _fingerprint()
