@@ -146,12 +146,11 @@ def pack(controller: HybridController) -> tuple[Array, Array, Array]:
     return np.array(c._kp, dtype=float), cfg, st
 
 
-@numba.njit(cache=False)
 def reset(cfg: Array, st: Array) -> None:
     """:meth:`HybridController.reset` on the state: swing, at the level of swing, the schedule
-    holding it from t = 0, integrators, counters and the command cleared."""
-    for i in range(STATE_SIZE):
-        st[i] = 0.0
+    holding it from t = 0, integrators, counters and the command cleared. Plain NumPy: it runs
+    once per run, from :func:`pack` (compiled, it cost every process a 0.4 s compile)."""
+    st[:STATE_SIZE] = 0.0
     K, B = cfg[C_LEVELS], cfg[C_LEVELS + 1]
     st[S_K], st[S_B] = K, B
     st[S_START], st[S_START + 1] = K, B
