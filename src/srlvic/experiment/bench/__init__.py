@@ -27,6 +27,9 @@ with the machine's description and the load average, so that two runs can be com
 from srlvic.experiment.bench.anchors import PDGains, mjcf, mujoco_anchor, pinocchio_anchor
 from srlvic.experiment.bench.machine import BUDGETS, SCHEMA, TARGETS, Budget, latency_stats, machine
 from srlvic.experiment.bench.measure import (
+    closed_loop,
+    controllers,
+    default_prepared,
     end_to_end,
     measurement_stream,
     plant_latency,
