@@ -11,6 +11,7 @@ compiled loop does not cover runs in Python and says why.
 from __future__ import annotations
 
 import dataclasses
+import gc
 
 import numpy as np
 import pytest
@@ -169,6 +170,46 @@ def test_batch_equals_single_runs():
     for (sc, c, seed), n, got in zip(runs, ticks, batch, strict=True):
         assert got.meta["loop"] == "compiled-batch"
         assert_same(simulate(sc, c, seed=seed, n_ticks=n, loop="compiled"), got, tol=0.0)
+
+
+def test_finished_runs_leave_no_reference_cycle():
+    # a run and its batch refer to each other; left linked, a finished run's arrays (the
+    # batch's copies of the torso trajectory among them) wait for Python's cyclic collector
+    p = prepared("ideal", noise=True)
+    c = controller(p, "vic", "network")
+    gc.collect()
+    gc.disable()
+    try:
+        single = simulate(p.scenario, c, n_ticks=300, loop="compiled")
+        many = simulate_many([(p.scenario, c, 1), (p.scenario, c, 2)], [300, 200], loop="compiled")
+        assert single.n == 300 and [m.n for m in many] == [300, 200]
+        del single, many
+        gc.set_debug(gc.DEBUG_SAVEALL)
+        gc.collect()
+        left = [
+            type(o).__name__ for o in gc.garbage if isinstance(o, compiled.Batch | compiled.Packed)
+        ]
+    finally:
+        gc.set_debug(0)
+        gc.garbage.clear()
+        gc.enable()
+    assert left == []
+
+
+def test_a_released_run_goes_on_where_it_was():
+    p = prepared("ideal", noise=True)
+    c = controller(p, "vic", "network")
+    whole = compiled.run(compiled.pack(p.scenario, c, 4, 900))
+    part = compiled.pack(p.scenario, c, 4, 900)
+    compiled.advance(part, 350)
+    batch = part.batch
+    batch.release()
+    assert part.batch is None
+    with pytest.raises(RuntimeError, match="released"):
+        batch.advance(10)
+    compiled.run(part)
+    assert part.done == 900
+    assert np.array_equal(part.L, whole.L)
 
 
 @pytest.mark.parametrize(

@@ -315,6 +315,8 @@ class SRLWalkVectorEnv(VectorEnv[Array, Array, Array]):
     def _rebatch(self) -> None:
         from srlvic.sim.compiled import Batch
 
+        if self._batch is not None:
+            self._batch.release()  # the ended episodes' runs: freed now, not by the collector
         self._batch = Batch([ep.packed for ep in self._eps])
 
     def reset(

@@ -571,6 +571,8 @@ def run(
         done = advance(packed, every - packed.done % every)
         if progress is not None and done % every == 0:
             progress(done)
+    if packed.batch is not None and len(packed.batch.runs) == 1:
+        packed.batch.release()
     return packed
 
 
@@ -671,6 +673,17 @@ class Batch:
         self._noise = np.zeros((len(self.runs), 1, N_NOISE))
         self._unif = np.ones((len(self.runs), 1))
 
+    def release(self) -> None:
+        """Unlink this batch from its runs, so that reference counting frees it (and its copies
+        of the torso trajectories) once nothing else holds it: a run and its batch refer to
+        each other, a cycle only Python's cyclic collector would break, late, while a study's
+        runs pile up. The runs keep their state and logs (views of the batch's arrays); a
+        released run advanced again starts a batch of its own, from where it is."""
+        for r in self.runs:
+            if r.batch is self:
+                r.batch = None
+        self.runs = []
+
     def _buffers(self, m: int) -> tuple[Array, Array]:
         if m > self._m:
             R = len(self.runs)
@@ -687,7 +700,10 @@ class Batch:
 
         Raises:
             IndexError: a torso trajectory is shorter than its run's simulated time.
+            RuntimeError: the batch was released (:meth:`release`); advance its runs instead.
         """
+        if not self.runs:
+            raise RuntimeError("this batch was released: advance its runs (compiled.advance)")
         a = self.arrays
         i0 = self.done.copy()
         i1 = np.minimum(self.n, i0 + max(0, int(n)))
@@ -748,6 +764,7 @@ def run_many(
         batch.advance(chunk, threads, turn(batch.done, batch.n, width))
         if progress is not None:
             progress(batch.done.copy())
+    batch.release()
     return runs
 
 
