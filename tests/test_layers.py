@@ -22,6 +22,7 @@ LAYERS: tuple[tuple[str, float], ...] = (
     ("srlvic.errors", 0.0),
     ("srlvic.units", 0.0),
     ("srlvic.parameters", 0.0),
+    ("srlvic.numba_cache", 0.0),
     ("srlvic.model", 1.0),
     ("srlvic.gait.recording", 2.0),
     ("srlvic.gait.shared", 2.0),

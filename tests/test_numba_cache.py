@@ -1,4 +1,4 @@
-"""numba's cache of srlvic's kernels goes stale with none of its sources (srlvic._numba_cache).
+"""numba's cache of srlvic's kernels goes stale with none of its sources (srlvic.numba_cache).
 
 The behavioural test builds two tiny modules, the second caching a function that inlines a kernel
 of the first, and edits only the first: with numba's own stamp (each function's own file) the
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from srlvic import _numba_cache
+from srlvic import numba_cache
 
 KERNEL = "import numba\n\n@numba.njit(inline='always')\ndef k():\n    return {value}\n"
 CALLER = "import numba\nimport kern\n\n@numba.njit(cache=True)\ndef f():\n    return kern.k()\n"
@@ -25,9 +25,9 @@ RUN = textwrap.dedent(
     import sys
     from pathlib import Path
     sys.path.insert(0, sys.argv[1])
-    from srlvic import _numba_cache
+    from srlvic import numba_cache
     if sys.argv[2] == "stamp":
-        _numba_cache.PACKAGE_DIR = Path(sys.argv[1]).resolve()
+        numba_cache.PACKAGE_DIR = Path(sys.argv[1]).resolve()
     import caller
     print(caller.f())
     """
@@ -61,9 +61,9 @@ def test_editing_an_inlined_kernel_recompiles_its_caller(tmp_path, mode, after_e
 def test_srlvic_functions_carry_the_package_stamp():
     from srlvic.sim import kernel
 
-    assert _numba_cache.INSTALLED
+    assert numba_cache.INSTALLED
     locator = kernel.plant_steps._cache._impl._locator
-    assert locator.get_source_stamp() == _numba_cache.kernel_sources_stamp()
+    assert locator.get_source_stamp() == numba_cache.kernel_sources_stamp()
 
 
 def test_the_stamp_follows_every_compiled_source_and_nothing_else(tmp_path):
@@ -72,21 +72,21 @@ def test_the_stamp_follows_every_compiled_source_and_nothing_else(tmp_path):
     plain = tmp_path / "plain.py"
     kern.write_text("import numba\n")
     plain.write_text('"""mentions numba but does not import it"""\n')
-    before = _numba_cache.sources_hash(tmp_path)
-    assert _numba_cache.compiled_sources(tmp_path) == [kern]
+    before = numba_cache.sources_hash(tmp_path)
+    assert numba_cache.compiled_sources(tmp_path) == [kern]
     plain.write_text('"""edited"""\n')
-    assert _numba_cache.sources_hash(tmp_path) == before
+    assert numba_cache.sources_hash(tmp_path) == before
     kern.write_text("import numba  # edited\n")
-    assert _numba_cache.sources_hash(tmp_path) != before
+    assert numba_cache.sources_hash(tmp_path) != before
 
 
 def test_every_module_that_caches_a_kernel_installs_the_stamp_first():
     """A module decorating ``cache=True`` before the stamp is installed would keep numba's own
-    stamp: each such module imports srlvic._numba_cache."""
+    stamp: each such module imports srlvic.numba_cache."""
     missing = []
-    for path in sorted(_numba_cache.PACKAGE_DIR.rglob("*.py")):
+    for path in sorted(numba_cache.PACKAGE_DIR.rglob("*.py")):
         text = path.read_text(encoding="utf-8")
-        if path.name != "_numba_cache.py" and re.search(r"cache\s*=\s*True", text):
-            if "from srlvic import _numba_cache" not in text:
-                missing.append(str(path.relative_to(_numba_cache.PACKAGE_DIR)))
+        if path.name != "numba_cache.py" and re.search(r"cache\s*=\s*True", text):
+            if "from srlvic import numba_cache" not in text:
+                missing.append(str(path.relative_to(numba_cache.PACKAGE_DIR)))
     assert missing == []

@@ -7,7 +7,7 @@ import math
 import numba
 import numpy as np
 
-from srlvic import _numba_cache  # noqa: F401  (before any kernel is decorated: the cache stamp)
+from srlvic import numba_cache  # noqa: F401  (before any kernel is decorated: the cache stamp)
 
 
 @numba.njit(cache=True, inline="always")  # type: ignore[misc]

@@ -33,7 +33,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from srlvic import _numba_cache  # noqa: F401  (before any kernel is decorated: the cache stamp)
+from srlvic import numba_cache  # noqa: F401  (before any kernel is decorated: the cache stamp)
 
 if TYPE_CHECKING:
     from srlvic.model.dynamics import SRLModel

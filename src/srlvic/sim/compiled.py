@@ -40,7 +40,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import prange
 
-from srlvic import _numba_cache  # first: the cache stamp of every compiled source
+from srlvic import numba_cache  # first: the cache stamp of every compiled source
 from srlvic.control import compiled as cc
 from srlvic.errors import ConfigError
 from srlvic.learn.network import NetworkPhaseSource, network_tick
@@ -98,8 +98,8 @@ CHUNK = 4096
 
 
 def _fingerprint() -> int:
-    """A number from the hash of srlvic's compiled sources (:mod:`srlvic._numba_cache`)."""
-    return int(_numba_cache.sources_hash()[:14], 16) + 1
+    """A number from the hash of srlvic's compiled sources (:mod:`srlvic.numba_cache`)."""
+    return int(numba_cache.sources_hash()[:14], 16) + 1
 
 
 FINGERPRINT = _fingerprint()

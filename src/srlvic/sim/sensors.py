@@ -21,7 +21,7 @@ import numba
 import numpy as np
 from pydantic import Field
 
-from srlvic import _numba_cache  # noqa: F401  (before any kernel is decorated: the cache stamp)
+from srlvic import numba_cache  # noqa: F401  (before any kernel is decorated: the cache stamp)
 from srlvic.control.types import Measurement
 from srlvic.parameters import Params
 

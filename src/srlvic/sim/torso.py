@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.interpolate import CubicSpline
 
-from srlvic import _numba_cache  # noqa: F401  (before any kernel is decorated: the cache stamp)
+from srlvic import numba_cache  # noqa: F401  (before any kernel is decorated: the cache stamp)
 from srlvic.gait.recording import TorsoMotion
 from srlvic.model.torso import free_flyer_q, world_to_local
 

@@ -13,7 +13,7 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
-from srlvic import _numba_cache  # noqa: F401  (before any kernel is decorated: the cache stamp)
+from srlvic import numba_cache  # noqa: F401  (before any kernel is decorated: the cache stamp)
 
 Array = npt.NDArray[np.float64]
 TWO_PI = 2.0 * math.pi
