@@ -27,6 +27,7 @@ def test_tiny_run_measures_every_figure(doc: dict):
     for name in ("iic_low", "iic_high", "vic", "vic_compiled"):
         assert doc["closed_loop"][name]["rtf"] > 0.0
     assert doc["closed_loop"]["vic_compiled"]["loop"] == "compiled"
+    assert len(doc["closed_loop"]["vic_compiled"]["runs_wall_s"]) == bench.BUDGETS["tiny"].repeats
     assert doc["ratios"]["speed_vic_compiled_over_mujoco"] is None or (
         doc["ratios"]["speed_vic_compiled_over_mujoco"] > 0.0
     )
@@ -122,6 +123,22 @@ def test_mujoco_missing_is_reported_not_fatal(monkeypatch: pytest.MonkeyPatch):
     monkeypatch.setattr(builtins, "__import__", no_mujoco)
     out = bench.mujoco_anchor(None, bench.PDGains(1.0, 1.0, 1.0, 1.0), 10)
     assert out["available"] is False and "mujoco" in out["reason"]
+
+
+def test_the_fastest_of_the_repeats_is_reported():
+    from srlvic.experiment.bench.suite import _fastest
+
+    walls = iter([0.30, 0.10, 0.20])
+    out = _fastest(lambda: {"available": True, "wall_s": next(walls), "rtf": 1.0}, 3)
+    assert out["wall_s"] == 0.10 and out["runs_wall_s"] == [0.30, 0.10, 0.20]
+    missing = {"available": False, "reason": "mujoco not installed"}
+    assert _fastest(lambda: missing, 3) == missing
+
+
+def test_a_budget_needs_a_timed_run():
+    with pytest.raises(ValueError, match="repeats = 0"):
+        bench.Budget("none", 1.0, 10, 1.0, None, False, repeats=0)
+    assert bench.BUDGETS["quick"].repeats == bench.BUDGETS["full"].repeats == 3
 
 
 def test_cli_writes_json(tmp_path: Path):

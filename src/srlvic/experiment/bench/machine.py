@@ -48,12 +48,20 @@ class Budget:
     """The end-to-end run writes its figures."""
     runtime_duration: float | None = None
     """Real-time ``srlvic run --device sim`` run [s] (``None``: not measured)."""
+    repeats: int = 1
+    """Timed runs of each compiled loop on the main profile and of each anchor; the fastest is
+    reported (a shared VM's speed can swing by 2 × within minutes, and a ratio of two single
+    runs with it)."""
+
+    def __post_init__(self) -> None:
+        if self.repeats < 1:
+            raise ValueError(f"budget {self.name}: repeats = {self.repeats}, expected at least 1")
 
 
 BUDGETS: dict[str, Budget] = {
-    "full": Budget("full", 120.0, 10_000, 60.0, None, True, 120.0),
-    "quick": Budget("quick", 20.0, 2_000, 10.0, None, True, 10.0),
-    "tiny": Budget("tiny", 0.3, 100, 0.2, 2.0, False, 1.0),
+    "full": Budget("full", 120.0, 10_000, 60.0, None, True, 120.0, 3),
+    "quick": Budget("quick", 20.0, 2_000, 10.0, None, True, 10.0, 3),
+    "tiny": Budget("tiny", 0.3, 100, 0.2, 2.0, False, 1.0, 1),
 }
 
 

@@ -137,7 +137,7 @@ def _measure(
 
     _warm_up(sc, ctrls, n, seed)
     closed, ticks, replay_log = _python_loops(sc, ctrls, n, seed, overhead, note)
-    closed.update(_compiled_loops(sc, ctrls, n, seed, note))
+    closed.update(_compiled_loops(sc, ctrls, n, seed, b.repeats, note))
     doc["closed_loop"] = closed
     doc["tick"] = ticks
 
@@ -255,21 +255,27 @@ def _contact_ticks(
 
 
 def _compiled_loops(
-    sc: Any, ctrls: dict[str, Any], n: int, seed: int, note: Callable[[str], None]
+    sc: Any, ctrls: dict[str, Any], n: int, seed: int, repeats: int, note: Callable[[str], None]
 ) -> dict[str, Any]:
-    """The compiled closed loop of each VIC variant (``n`` ticks, after a warm-up run):
-    ``{"<name>_compiled": figures}``."""
+    """The compiled closed loop of each VIC variant (``n`` ticks, after a warm-up run), the
+    fastest of ``repeats`` timed runs: ``{"<name>_compiled": figures}`` (``runs_wall_s``: every
+    timed run's wall time [s])."""
     closed: dict[str, Any] = {}
     for name in [k for k in ("vic", "vic_rule", "vic_network") if k in ctrls]:
         c = ctrls[name]
         closed_loop(sc, c, min(n, 200), seed, "compiled")  # load the compiled loop
-        note(f"closed loop {name}, compiled: {n * sc.dt:g} s")
-        gc.collect()
-        log, wall, cpu_s = closed_loop(sc, c, n, seed, "compiled")
+        note(f"closed loop {name}, compiled: {n * sc.dt:g} s × {repeats}")
+        runs = []
+        for _ in range(repeats):
+            gc.collect()
+            runs.append(closed_loop(sc, c, n, seed, "compiled"))
+        log, wall, cpu_s = min(runs, key=lambda r: r[1])
         closed[f"{name}_compiled"] = {
             **_closed_figures(log, n, sc.dt, wall, cpu_s),
             "loop": log.meta["loop"],
+            "runs_wall_s": [r[1] for r in runs],
         }
+        del runs, log
     return closed
 
 
@@ -290,16 +296,28 @@ def _anchors(sc: Any, cfg: Any, n: int, b: Budget, note: Callable[[str], None]) 
     and the PD gains they use."""
     gains = PDGains.from_config(cfg)
     m = min(n, round(b.anchor_duration / sc.dt))
-    note(f"anchor: bare Pinocchio loop, {m * sc.dt:g} s")
-    gc.collect()
-    pin_anchor = pinocchio_anchor(sc, gains, m)
-    note(f"anchor: MuJoCo, {m * sc.dt:g} s")
-    gc.collect()
+    note(f"anchor: bare Pinocchio loop, {m * sc.dt:g} s × {b.repeats}")
+    pin_anchor = _fastest(lambda: pinocchio_anchor(sc, gains, m), b.repeats)
+    note(f"anchor: MuJoCo, {m * sc.dt:g} s × {b.repeats}")
     try:
-        mj_anchor = mujoco_anchor(sc, gains, m)
+        mj_anchor = _fastest(lambda: mujoco_anchor(sc, gains, m), b.repeats)
     except Exception as exc:  # a broken MuJoCo install must not stop the benchmark
         mj_anchor = {"available": False, "reason": f"{type(exc).__name__}: {exc}"}
     return {"pinocchio": pin_anchor, "mujoco": mj_anchor, "pd_gains": asdict(gains)}
+
+
+def _fastest(anchor: Callable[[], dict[str, Any]], repeats: int) -> dict[str, Any]:
+    """The fastest of ``repeats`` runs of ``anchor`` (by ``wall_s``), with every run's wall time
+    in ``runs_wall_s``; an unavailable anchor's answer as it is."""
+    runs = []
+    for _ in range(repeats):
+        gc.collect()
+        res = anchor()
+        if not res.get("available", False):
+            return res
+        runs.append(res)
+    best = min(runs, key=lambda r: float(r["wall_s"]))
+    return {**best, "runs_wall_s": [float(r["wall_s"]) for r in runs]}
 
 
 def _responsive(
