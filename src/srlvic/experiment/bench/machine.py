@@ -22,6 +22,11 @@ TARGETS: dict[str, tuple[str, float, str]] = {
     "tick_vic_median_us": ("<=", 30.0, "VIC control tick, median [µs]"),
     "tick_vic_p99_us": ("<=", 100.0, "VIC control tick, 99th percentile [µs]"),
     "rtf_vic": (">=", 50.0, "closed-loop VIC, real-time factor [×]"),
+    "speed_vic_compiled_over_mujoco": (
+        ">=",
+        10.0,
+        "compiled closed-loop VIC ÷ the MuJoCo anchor, ideal profile, real-time factors [×]",
+    ),
     "e2e_wall_s": ("<=", 20.0, "default `srlvic simulate` (3 × 120 s, figures), wall [s]"),
     "cli_help_s": ("<=", 0.3, "`srlvic --help` in a fresh interpreter, median wall [s]"),
     "cli_error_s": ("<=", 0.3, "an argument error in a fresh interpreter, median wall [s]"),

@@ -65,6 +65,9 @@ def evaluate_targets(doc: dict[str, Any]) -> list[dict[str, Any]]:
         "tick_vic_median_us": doc.get("tick", {}).get("vic", {}).get("median_us"),
         "tick_vic_p99_us": doc.get("tick", {}).get("vic", {}).get("p99_us"),
         "rtf_vic": doc.get("closed_loop", {}).get("vic", {}).get("rtf"),
+        "speed_vic_compiled_over_mujoco": doc.get("ratios", {}).get(
+            "speed_vic_compiled_over_mujoco"
+        ),
         "e2e_wall_s": doc.get("end_to_end", {}).get("warm", {}).get("wall_s"),
         "cli_help_s": doc.get("startup", {}).get("help", {}).get("median_s"),
         "cli_error_s": doc.get("startup", {}).get("argument_error", {}).get("median_s"),
