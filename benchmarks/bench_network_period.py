@@ -6,8 +6,8 @@ classifier's rate"):
 
 ``duration``: simulated seconds per compiled run (default 20); ``period``: the network's period
 [s] (default 0.01). The ideal profile (the plant the anchor models, at its time step), five
-rounds after a warm-up with the variants interleaved (best and median), the anchor best of three 10 s runs, pinned to the last allowed core.
-Prints one JSON line. Not part of the test suite; nothing is asserted about the times.
+rounds after a warm-up with the variants interleaved (best and median), the anchor best of three
+10 s runs, pinned to the last allowed core. Prints one JSON line. Not part of the test suite; nothing is asserted about the times.
 """
 
 from __future__ import annotations

@@ -265,17 +265,16 @@ def _compiled_loops(
         c = ctrls[name]
         closed_loop(sc, c, min(n, 200), seed, "compiled")  # load the compiled loop
         note(f"closed loop {name}, compiled: {n * sc.dt:g} s × {repeats}")
-        runs = []
+        walls: list[float] = []
+        best: dict[str, Any] = {}
         for _ in range(repeats):
             gc.collect()
-            runs.append(closed_loop(sc, c, n, seed, "compiled"))
-        log, wall, cpu_s = min(runs, key=lambda r: r[1])
-        closed[f"{name}_compiled"] = {
-            **_closed_figures(log, n, sc.dt, wall, cpu_s),
-            "loop": log.meta["loop"],
-            "runs_wall_s": [r[1] for r in runs],
-        }
-        del runs, log
+            log, wall, cpu_s = closed_loop(sc, c, n, seed, "compiled")
+            walls.append(wall)
+            if wall == min(walls):  # only the fastest run's figures are kept, not its log
+                best = {**_closed_figures(log, n, sc.dt, wall, cpu_s), "loop": log.meta["loop"]}
+            del log
+        closed[f"{name}_compiled"] = {**best, "runs_wall_s": walls}
     return closed
 
 
